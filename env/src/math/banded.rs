@@ -10,7 +10,7 @@ pub const BAND: usize = 3;
 
 /// A symmetric matrix with entries `A(i, j)` for `|i − j| ≤ 3`, stored by rows as
 /// `[A(i,i), A(i,i−1), A(i,i−2), A(i,i−3)]`. After [`BandedMatrix::factor`] the same
-/// storage holds `D(i)` and the multipliers `L(i, i−k)`.
+/// storage holds `1 / D(i)` and the multipliers `L(i, i−k)`.
 #[derive(Clone, Debug, Default)]
 pub struct BandedMatrix {
     rows: Vec<[f64; BAND + 1]>,
@@ -128,44 +128,26 @@ impl BandedMatrix {
     /// In-place LDLᵀ factorisation without pivoting (the matrix must be positive definite).
     /// A pivot below `rel_tol` times its original diagonal entry is reported as singular.
     pub fn factor(&mut self, rel_tol: f64) -> Result<(), SingularPivot> {
-        let rows = &mut self.rows[..];
-        let n = rows.len();
-        for i in 0..n.min(BAND) {
-            // The first rows have fewer neighbours: the general recurrence.
-            let mut v = [0.0; BAND];
-            for j in 0..i {
-                let mut s = rows[i][i - j];
-                for m in 0..j {
-                    s -= v[m] * rows[j][j - m];
-                }
-                v[j] = s;
-                rows[i][i - j] = s / rows[j][0];
-            }
-            let a_ii = rows[i][0];
-            let mut d = a_ii;
-            for j in 0..i {
-                d -= v[j] * rows[i][i - j];
-            }
-            if !(d > rel_tol * a_ii.abs()) || !d.is_finite() {
-                return Err(SingularPivot(i));
-            }
-            rows[i][0] = d;
-        }
-        for i in BAND..n {
-            // Unrolled for the three neighbours: v_k = L(i, i−k) D(i−k).
-            let (r3, r2, r1) = (rows[i - 3], rows[i - 2], rows[i - 1]);
-            let a = rows[i];
+        // One recurrence for every row: the rows "before the first" are zero rows with zero
+        // inverse pivots, and entries left of the first column are zero (nothing writes
+        // them), so the first rows need no special case. r_k holds row i−k of the factor:
+        // `[1/D, L(·,·−1), L(·,·−2), L(·,·−3)]`.
+        let (mut r1, mut r2, mut r3) = ([0.0; BAND + 1], [0.0; BAND + 1], [0.0; BAND + 1]);
+        for (i, row) in self.rows.iter_mut().enumerate() {
+            // v_k = L(i, i−k) D(i−k).
+            let a = *row;
             let v3 = a[3];
-            let l3 = v3 / r3[0];
+            let l3 = v3 * r3[0];
             let v2 = a[2] - v3 * r2[1];
-            let l2 = v2 / r2[0];
+            let l2 = v2 * r2[0];
             let v1 = a[1] - v3 * r1[2] - v2 * r1[1];
-            let l1 = v1 / r1[0];
+            let l1 = v1 * r1[0];
             let d = a[0] - v3 * l3 - v2 * l2 - v1 * l1;
             if !(d > rel_tol * a[0].abs()) || !d.is_finite() {
                 return Err(SingularPivot(i));
             }
-            rows[i] = [d, l1, l2, l3];
+            *row = [1.0 / d, l1, l2, l3];
+            (r3, r2, r1) = (r2, r1, *row);
         }
         self.factored = true;
         Ok(())
@@ -173,38 +155,52 @@ impl BandedMatrix {
 
     /// Solves `A x = b` in place after [`BandedMatrix::factor`].
     pub fn solve(&self, b: &mut [f64]) {
+        self.solve_from(b, 0);
+    }
+
+    /// [`BandedMatrix::solve`] for a right-hand side that is zero before index `first`: the
+    /// forward substitution starts there.
+    pub fn solve_from(&self, b: &mut [f64], first: usize) {
+        self.forward_from(b, first);
+        self.backward(b);
+    }
+
+    /// Forward substitution `b ← L⁻¹ b` after [`BandedMatrix::factor`], for `b` zero before
+    /// index `first` (those entries are left alone).
+    pub fn forward_from(&self, b: &mut [f64], first: usize) {
         debug_assert!(self.factored);
-        let rows = &self.rows[..];
-        let n = rows.len();
-        let b = &mut b[..n];
-        for i in 0..n {
-            let r = rows[i];
-            let mut s = b[i];
-            if i >= 3 {
-                s -= r[1] * b[i - 1] + r[2] * b[i - 2] + r[3] * b[i - 3];
-            } else {
-                for k in 1..=i {
-                    s -= r[k] * b[i - k];
-                }
-            }
-            b[i] = s;
+        let n = self.rows.len();
+        let first = first.min(n);
+        let (mut y1, mut y2, mut y3) = (0.0, 0.0, 0.0);
+        for (bi, r) in b[first..n].iter_mut().zip(&self.rows[first..]) {
+            // The newest value last: the dependency chain per row is one multiply-subtract.
+            let y = (*bi - r[3] * y3 - r[2] * y2) - r[1] * y1;
+            *bi = y;
+            (y3, y2, y1) = (y2, y1, y);
         }
-        for i in 0..n {
-            b[i] /= rows[i][0];
+    }
+
+    /// Back substitution `b ← L⁻ᵀ D⁻¹ b` after [`BandedMatrix::forward_from`].
+    fn backward(&self, b: &mut [f64]) {
+        let n = self.rows.len();
+        // x_{i+k} and row i+k of the factor, k = 1, 2, 3 (zero past the end).
+        let (mut x1, mut x2, mut x3) = (0.0, 0.0, 0.0);
+        let (mut c1, mut c2, mut c3) = ([0.0; BAND + 1], [0.0; BAND + 1], [0.0; BAND + 1]);
+        for (bi, r) in b[..n].iter_mut().zip(&self.rows).rev() {
+            let x = (*bi * r[0] - c3[3] * x3 - c2[2] * x2) - c1[1] * x1;
+            *bi = x;
+            (x3, x2, x1) = (x2, x1, x);
+            (c3, c2, c1) = (c2, c1, *r);
         }
-        for i in (0..n).rev() {
-            let mut s = b[i];
-            if i + 3 < n {
-                s -= rows[i + 1][1] * b[i + 1] + rows[i + 2][2] * b[i + 2] + rows[i + 3][3] * b[i + 3];
-            } else {
-                for k in 1..=BAND {
-                    if i + k < n {
-                        s -= rows[i + k][k] * b[i + k];
-                    }
-                }
-            }
-            b[i] = s;
-        }
+    }
+
+    /// `Σ y_i z_i / D_i` over `i ≥ first` after [`BandedMatrix::factor`]: with `y = L⁻¹ a`
+    /// and `z = L⁻¹ c` (forward substitutions) this is `aᵀ A⁻¹ c`.
+    pub fn weighted_dot(&self, y: &[f64], z: &[f64], first: usize) -> f64 {
+        debug_assert!(self.factored);
+        let n = self.rows.len();
+        let first = first.min(n);
+        y[first..n].iter().zip(&z[first..n]).zip(&self.rows[first..]).map(|((a, c), r)| a * c * r[0]).sum()
     }
 }
 
@@ -256,6 +252,34 @@ mod tests {
         for i in 0..n {
             assert!((b[i] - x_true[i]).abs() < 1e-11);
         }
+    }
+
+    #[test]
+    fn partial_substitutions_agree_with_the_full_solve() {
+        let n = 15;
+        let mut a = test_matrix(n);
+        a.factor(1e-14).unwrap();
+        // Right-hand sides zero before their first entry.
+        let unit = |k: usize, w: f64| {
+            let mut v = vec![0.0; n];
+            for (j, e) in v.iter_mut().enumerate().skip(k).take(4) {
+                *e = w * (1.0 + j as f64);
+            }
+            v
+        };
+        let (p, q) = (unit(5, 1.0), unit(9, -0.5));
+        let mut x = p.clone();
+        a.solve(&mut x);
+        let mut x_from = p.clone();
+        a.solve_from(&mut x_from, 5);
+        assert!(x.iter().zip(&x_from).all(|(u, v)| (u - v).abs() < 1e-15));
+        // qᵀ A⁻¹ p from two forward substitutions.
+        let direct: f64 = q.iter().zip(&x).map(|(u, v)| u * v).sum();
+        let (mut y, mut z) = (p.clone(), q.clone());
+        a.forward_from(&mut y, 5);
+        a.forward_from(&mut z, 9);
+        let gram = a.weighted_dot(&y, &z, 9);
+        assert!((gram - direct).abs() < 1e-14 * direct.abs().max(1.0), "{gram} vs {direct}");
     }
 
     #[test]
