@@ -8,9 +8,13 @@
 //! the point's own slope also changes by `(w'' − g'') dp`. Moving a zone edge by `dq` clamps
 //! the beam flat where it was turning away at rate `a = w'' − g''` (a prescribed rotation
 //! `−a dq`) and shifts the edge reaction, a couple `−R dq` taken by the clamp. Each Jacobian
-//! column is the response of all residuals to one of these, one back-substitution with the
-//! factorisation of the current solve. Zone edges never grow across a jump in `EI κ` (a flat
-//! zone cannot carry the couple that would need); they stop there.
+//! column is the response of all residuals to one of these with the factorisation of the
+//! current solve. Every unknown `i` both loads the beam along one sparse vector `v_i` (the unit
+//! slope load `e_θ` at a point, the stiffness column `K(·, θ)` at an edge) and reads its
+//! residual along the same vector, so the whole Jacobian comes from the matrix
+//! `G = Vᵀ K⁻¹ V = (L⁻¹V)ᵀ D⁻¹ (L⁻¹V)`: one forward substitution per unknown, starting where
+//! its `v_i` starts, and no back-substitution. Zone edges never grow across a jump in `EI κ`
+//! (a flat zone cannot carry the couple that would need); they stop there.
 
 use super::features::{Feature, FeatureNodes, Structure};
 use super::mesh::Node;
@@ -57,7 +61,13 @@ pub struct Newton {
     pub unknowns: Vec<Unknown>,
     jac: Vec<f64>,
     step: Vec<f64>,
-    col: Vec<f64>,
+    /// `G = Vᵀ K⁻¹ V` of the last Jacobian (m × m).
+    gram: Vec<f64>,
+    /// `L⁻¹ v_j` of each unknown (stride: the system size), computed on demand.
+    projections: Vec<f64>,
+    /// Where each projection starts (`v_j` and `L⁻¹ v_j` are zero before); `usize::MAX`
+    /// while not computed.
+    projection_first: Vec<usize>,
 }
 
 fn curvature(system: &System, e: usize, t: f64) -> f64 {
@@ -93,6 +103,7 @@ impl Newton {
         jumps: &[f64],
     ) -> f64 {
         self.unknowns.clear();
+        self.projection_first.clear();
         let last = nodes.len() - 1;
         let length = nodes[last].s;
         for (fi, (f, &(first, end))) in structure.features.iter().zip(map).enumerate() {
@@ -134,25 +145,26 @@ impl Newton {
                         }
                         let reaction = system.reaction(2 * i);
                         let bend = bend_at(nodes, system, lifted_el, i, super::mesh::Side::Ground);
-                        // The edge's stiffness costs a back-substitution: only when it matters
-                        // (the Jacobian computes it later if another unknown needs a step).
-                        let (k, scaled) = if residual.abs() <= tol.couple {
-                            (f64::NAN, 0.0)
-                        } else {
-                            let k = rotational_stiffness(system, 2 * i + 1, lifted_el, &mut self.col);
-                            let jac = (reaction + k * bend).max(reaction.abs()).max(tol.force);
-                            (k, residual.abs() / jac / tol.position)
-                        };
+                        let j = self.unknowns.len();
                         self.unknowns.push(Unknown {
                             feature: fi,
                             which,
                             node: i,
                             residual,
-                            scaled,
+                            scaled: 0.0,
                             reaction,
                             bend,
-                            stiffness: k,
+                            stiffness: f64::NAN,
                         });
+                        // The edge's stiffness costs a forward substitution: only when it
+                        // matters (the Jacobian computes it later if another unknown needs a
+                        // step).
+                        if residual.abs() > tol.couple {
+                            let k = self.edge_stiffness(j, system);
+                            let jac = (reaction + k * bend).max(reaction.abs()).max(tol.force);
+                            self.unknowns[j].stiffness = k;
+                            self.unknowns[j].scaled = residual.abs() / jac / tol.position;
+                        }
                     }
                 }
             }
@@ -196,36 +208,109 @@ impl Newton {
         for j in 0..m {
             let u = self.unknowns[j];
             if u.which != Which::Point && u.stiffness.is_nan() {
-                let lifted_el = if u.which == Which::Start { u.node - 1 } else { u.node };
-                self.unknowns[j].stiffness = rotational_stiffness(system, 2 * u.node + 1, lifted_el, &mut self.col);
+                self.unknowns[j].stiffness = self.edge_stiffness(j, system);
+            } else {
+                self.project(j, system);
+            }
+        }
+        self.gram.clear();
+        self.gram.resize(m * m, 0.0);
+        for i in 0..m {
+            for j in i..m {
+                let g = self.inverse_form(i, j, system);
+                self.gram[i * m + j] = g;
+                self.gram[j * m + i] = g;
             }
         }
         self.jac.clear();
         self.jac.resize(m * m, 0.0);
-        let mut col = std::mem::take(&mut self.col);
         for j in 0..m {
             let uj = self.unknowns[j];
             let theta_j = 2 * uj.node + 1;
-            self.move_response(j, system, &mut col);
+            // Column j is the response `scale K⁻¹ v_j` read along each v_i: the point's
+            // reaction turned into a couple, or the edge's prescribed rotation −a against the
+            // stiffness column −K(·, θ).
+            let scale = if uj.which == Which::Point { uj.reaction } else { uj.bend };
             for i in 0..m {
                 let ui = self.unknowns[i];
                 let theta_i = 2 * ui.node + 1;
+                let g = scale * self.gram[i * m + j];
                 self.jac[i * m + j] = match ui.which {
-                    Which::Point => col[theta_i] + if i == j { ui.bend } else { 0.0 },
+                    Which::Point => g + if i == j { ui.bend } else { 0.0 },
                     _ if i == j => -(uj.reaction + uj.stiffness * uj.bend),
                     _ => {
-                        let mut v = reaction_change(system, theta_i, &col);
                         let edge_j = uj.which != Which::Point;
                         if edge_j && theta_i.abs_diff(theta_j) <= 3 && lifted_between(system, ui.node, uj.node) {
-                            v += -uj.bend * system.stiffness(theta_i, theta_j);
+                            g - uj.bend * system.stiffness(theta_i, theta_j)
+                        } else {
+                            g
                         }
-                        v
                     }
                 };
             }
         }
-        self.col = col;
         &self.jac
+    }
+
+    /// `v_iᵀ K⁻¹ v_j` from the projections of unknowns `i` and `j` (both computed).
+    fn inverse_form(&self, i: usize, j: usize, system: &System) -> f64 {
+        let n = system.len();
+        let first = self.projection_first[i].max(self.projection_first[j]);
+        let (yi, yj) = (&self.projections[i * n..(i + 1) * n], &self.projections[j * n..(j + 1) * n]);
+        system.inverse_form(yi, yj, first)
+    }
+
+    /// Computes `L⁻¹ v_j` of unknown `j` unless done already.
+    fn project(&mut self, j: usize, system: &System) {
+        let n = system.len();
+        if self.projection_first.len() <= j {
+            self.projection_first.resize(j + 1, usize::MAX);
+        }
+        if self.projection_first[j] != usize::MAX {
+            return;
+        }
+        if self.projections.len() < (j + 1) * n {
+            self.projections.resize((j + 1) * n, 0.0);
+        }
+        let u = self.unknowns[j];
+        let theta = 2 * u.node + 1;
+        let y = &mut self.projections[j * n..(j + 1) * n];
+        let first = if u.which == Which::Point {
+            y[theta] = 1.0;
+            theta
+        } else {
+            let (lo, hi) = (theta.saturating_sub(3), (theta + 3).min(n - 1));
+            let mut first = theta;
+            for k in lo..=hi {
+                let free = k != theta && !system.is_fixed(k);
+                y[k] = if free { system.stiffness(k, theta) } else { 0.0 };
+                if free {
+                    first = first.min(k);
+                }
+            }
+            first
+        };
+        // Zero after the vector's own entries; before `first` nothing is read.
+        let end = if u.which == Which::Point { theta + 1 } else { (theta + 4).min(n) };
+        y[end..].fill(0.0);
+        system.project(y, first);
+        self.projection_first[j] = first;
+    }
+
+    /// Rotational stiffness of the lifted side at edge unknown `j`: the couple needed per
+    /// unit rotation there, everything else held — the lifted element's own `4 EI / h` less
+    /// what the free beam gives back, `v_jᵀ K⁻¹ v_j`.
+    fn edge_stiffness(&mut self, j: usize, system: &System) -> f64 {
+        self.project(j, system);
+        let u = self.unknowns[j];
+        let lifted_el = if u.which == Which::Start { u.node.wrapping_sub(1) } else { u.node };
+        let mut k = -self.inverse_form(j, j, system);
+        if let Some(d) = system.elements.get(lifted_el) {
+            if d.resting.is_none() {
+                k += 4.0 * d.ei / d.h;
+            }
+        }
+        k.max(0.0)
     }
 
     /// The Newton shifts of the unknowns (m), undamped, written to `out` in unknown order.
@@ -247,19 +332,6 @@ impl Newton {
         }
         out.extend_from_slice(&self.step);
     }
-}
-
-/// Rotational stiffness of the lifted element `lifted_el` side at the prescribed slope
-/// unknown `dof`: the couple needed per unit rotation there, with everything else held.
-fn rotational_stiffness(system: &System, dof: usize, lifted_el: usize, work: &mut Vec<f64>) -> f64 {
-    unit_rotation_response(system, dof, work);
-    let mut k = reaction_change(system, dof, work);
-    if let Some(d) = system.elements.get(lifted_el) {
-        if d.resting.is_none() {
-            k += 4.0 * d.ei / d.h;
-        }
-    }
-    k.max(0.0)
 }
 
 /// Response of the free unknowns to a unit rotation prescribed at the fixed unknown `dof`.

@@ -173,6 +173,18 @@ impl System {
         self.matrix.solve(b);
     }
 
+    /// Forward substitution `b ← L⁻¹ b` with the current factorisation, for `b` zero before
+    /// `first` and on prescribed unknowns (see [`System::inverse_form`]).
+    pub fn project(&self, b: &mut [f64], first: usize) {
+        self.matrix.forward_from(b, first);
+    }
+
+    /// `aᵀ K_reduced⁻¹ c` from the projections `y = L⁻¹ a`, `z = L⁻¹ c` of
+    /// [`System::project`], both zero before `first`.
+    pub fn inverse_form(&self, y: &[f64], z: &[f64], first: usize) -> f64 {
+        self.matrix.weighted_dot(y, z, first)
+    }
+
     /// Entry `(i, j)` of the assembled stiffness before any unknown was prescribed.
     pub fn stiffness(&self, i: usize, j: usize) -> f64 {
         self.original.get(i, j)
