@@ -55,10 +55,54 @@ impl Feature {
 }
 
 /// The contact features in order along the beam.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Debug, Default, PartialEq)]
 pub struct Structure {
     /// Features sorted by position, not overlapping.
     pub features: Vec<Feature>,
+}
+
+impl Clone for Structure {
+    fn clone(&self) -> Self {
+        Self { features: self.features.clone() }
+    }
+
+    /// Reuses the buffer (Newton keeps the last structure that made progress).
+    fn clone_from(&mut self, source: &Self) {
+        self.features.clone_from(&source.features);
+    }
+}
+
+/// The signatures of the structures a search has tried, stored flat (no allocation per
+/// structure once warm).
+#[derive(Clone, Debug, Default)]
+pub struct Visited {
+    flat: Vec<i64>,
+    ends: Vec<usize>,
+    scratch: Vec<i64>,
+}
+
+impl Visited {
+    /// Forgets every structure.
+    pub fn clear(&mut self) {
+        self.flat.clear();
+        self.ends.clear();
+    }
+
+    /// Records `structure` (its [`Structure::signature`] at `quantum`); false if it was
+    /// recorded before.
+    pub fn insert(&mut self, structure: &Structure, quantum: f64) -> bool {
+        structure.signature_into(quantum, &mut self.scratch);
+        let mut start = 0;
+        for &end in &self.ends {
+            if self.flat[start..end] == self.scratch[..] {
+                return false;
+            }
+            start = end;
+        }
+        self.flat.extend_from_slice(&self.scratch);
+        self.ends.push(self.flat.len());
+        true
+    }
 }
 
 /// Node indices of one feature in the mesh: `(first, last)`, equal for a point.
@@ -68,10 +112,14 @@ impl Structure {
     /// Sorts the features and merges overlapping or touching ones (closer than `gap`): two
     /// points become one, a point at a zone joins it, overlapping zones unite.
     pub fn normalize(&mut self, gap: f64) {
-        self.features.sort_by(|a, b| a.start().total_cmp(&b.start()));
-        let mut out: Vec<Feature> = Vec::with_capacity(self.features.len());
-        for f in self.features.drain(..) {
-            if let Some(prev) = out.last_mut() {
+        let features = &mut self.features;
+        features.sort_by(|a, b| a.start().total_cmp(&b.start()));
+        // Compacts in place: `kept` features are final, each next one joins the last kept.
+        let mut kept = 0;
+        for r in 0..features.len() {
+            let f = features[r];
+            if kept > 0 {
+                let prev = &mut features[kept - 1];
                 if f.start() - prev.end() < gap && f.side() == prev.side() {
                     *prev = match (*prev, f) {
                         (Feature::Point { s: a, side }, Feature::Point { s: b, .. }) => {
@@ -82,15 +130,23 @@ impl Structure {
                     continue;
                 }
             }
-            out.push(f);
+            features[kept] = f;
+            kept += 1;
         }
-        self.features = out;
+        features.truncate(kept);
     }
 
     /// A signature of the structure: the kinds and sides of the features in order, with
     /// their ends quantised to `quantum`, for detecting a structure tried before.
     pub fn signature(&self, quantum: f64) -> Vec<i64> {
         let mut sig = Vec::with_capacity(3 * self.features.len());
+        self.signature_into(quantum, &mut sig);
+        sig
+    }
+
+    /// [`Structure::signature`] into a reused buffer.
+    pub fn signature_into(&self, quantum: f64, sig: &mut Vec<i64>) {
+        sig.clear();
         for f in &self.features {
             sig.push(match f {
                 Feature::Point { side: Side::Ground, .. } => 1,
@@ -100,8 +156,14 @@ impl Structure {
             sig.push((f.start() / quantum).round() as i64);
             sig.push((f.end() / quantum).round() as i64);
         }
-        sig
     }
+}
+
+/// Reusable buffers of [`build_mesh`].
+#[derive(Clone, Debug, Default)]
+pub struct MeshScratch {
+    extra: Vec<Node>,
+    dropped: Vec<usize>,
 }
 
 /// Builds the mesh of `structure` from the base nodes: a feature node replaces a
@@ -113,13 +175,15 @@ pub fn build_mesh(
     structure: &mut Structure,
     tol: &Tolerances,
     nodes: &mut Vec<Node>,
+    scratch: &mut MeshScratch,
     map: &mut Vec<FeatureNodes>,
 ) {
     let l = problem.length;
     // Feature nodes in order (features are sorted and do not overlap); subdivision nodes
     // they replace are marked.
-    let mut extra: Vec<Node> = Vec::with_capacity(2 * structure.features.len());
-    let mut dropped: Vec<usize> = Vec::new();
+    let MeshScratch { extra, dropped } = scratch;
+    extra.clear();
+    dropped.clear();
     for f in structure.features.iter_mut() {
         let mut place = |s: &mut f64| {
             *s = s.clamp(0.0, l);
@@ -185,7 +249,15 @@ pub fn build_mesh(
 /// Reads the structure off node states (runs of clamped ground nodes are zones, pinned
 /// nodes points) — for warm starts from a solved shape.
 pub fn structure_of(nodes: &[Node]) -> Structure {
-    let mut features = Vec::new();
+    let mut s = Structure::default();
+    structure_of_into(nodes, &mut s);
+    s
+}
+
+/// [`structure_of`] into a reused structure.
+pub fn structure_of_into(nodes: &[Node], structure: &mut Structure) {
+    let features = &mut structure.features;
+    features.clear();
     let mut i = 0;
     while i < nodes.len() {
         match nodes[i].contact {
@@ -208,5 +280,4 @@ pub fn structure_of(nodes: &[Node]) -> Structure {
             }
         }
     }
-    Structure { features }
 }

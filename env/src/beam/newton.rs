@@ -281,9 +281,9 @@ impl Newton {
         } else {
             let (lo, hi) = (theta.saturating_sub(3), (theta + 3).min(n - 1));
             let mut first = theta;
-            for k in lo..=hi {
+            for (k, yk) in y.iter_mut().enumerate().take(hi + 1).skip(lo) {
                 let free = k != theta && !system.is_fixed(k);
-                y[k] = if free { system.stiffness(k, theta) } else { 0.0 };
+                *yk = if free { system.stiffness(k, theta) } else { 0.0 };
                 if free {
                     first = first.min(k);
                 }

@@ -5,6 +5,9 @@ use super::mesh::{Node, NodeContact};
 use super::system::{ElementData, System};
 use crate::math::poly::Quartic;
 
+/// `1 / (k + 1)`: integrating `t^k` from 0.
+const INVERSE_POWERS: [f64; 7] = [1.0, 0.5, 1.0 / 3.0, 0.25, 0.2, 1.0 / 6.0, 1.0 / 7.0];
+
 /// The equilibrium shape of the beam, as solved. Besides its queries it is the warm start
 /// of the next solve.
 #[derive(Debug, Default)]
@@ -253,8 +256,9 @@ impl Shape {
                     poly[i + j] += ai * aj;
                 }
             }
-            for (k, c) in poly.iter_mut().enumerate() {
-                *c /= 2.0 * h * (k + 1) as f64;
+            let half_over_h = 0.5 / h;
+            for (c, inv) in poly.iter_mut().zip(INVERSE_POWERS) {
+                *c *= half_over_h * inv;
             }
             acc += poly.iter().sum::<f64>();
             self.contraction_at_node.push(acc);

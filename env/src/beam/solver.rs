@@ -13,7 +13,7 @@
 //! from there, tries again on finer meshes.
 
 use super::events::{apply, violations, Violation};
-use super::features::{build_mesh, structure_of, Feature, FeatureNodes, Structure};
+use super::features::{build_mesh, structure_of_into, Feature, FeatureNodes, MeshScratch, Structure, Visited};
 use super::mesh::{build_base_nodes, Node, NodeContact, NodeOrigin};
 use super::newton::{Newton, Which};
 use super::problem::ShapeProblem;
@@ -84,13 +84,16 @@ pub struct ShapeSolver {
     system: System,
     newton: Newton,
     nodes: Vec<Node>,
+    mesh_scratch: MeshScratch,
     base: Vec<Node>,
     positions: Vec<f64>,
     map: Vec<FeatureNodes>,
     jumps: Vec<f64>,
     shifts: Vec<f64>,
     violations: Vec<Violation>,
-    visited: Vec<Vec<i64>>,
+    visited: Visited,
+    /// The warm start's structure (a reused buffer).
+    start: Structure,
     base_key: Option<BaseKey>,
     solve_count: u64,
     /// The system's factorisation count when the current solve began.
@@ -150,8 +153,10 @@ impl ShapeSolver {
         let mut result = Err(Error::NonConvergence("not started".into()));
         if self.usable_start(shape, problem, &tol) {
             stats.warm = true;
-            let mut structure = structure_of(shape.nodes());
+            let mut structure = std::mem::take(&mut self.start);
+            structure_of_into(shape.nodes(), &mut structure);
             result = self.search(problem, &tol, &mut structure, &mut stats, WARM_CHANGES);
+            self.start = structure;
             stats.restarted = result.is_err();
         }
         if result.is_err() {
@@ -180,8 +185,11 @@ impl ShapeSolver {
             return Ok(false);
         }
         let mut stats = SolveStats { warm: true, ..SolveStats::default() };
-        let mut structure = structure_of(start.nodes());
-        if self.search(problem, &tol, &mut structure, &mut stats, WARM_CHANGES).is_err() {
+        let mut structure = std::mem::take(&mut self.start);
+        structure_of_into(start.nodes(), &mut structure);
+        let result = self.search(problem, &tol, &mut structure, &mut stats, WARM_CHANGES);
+        self.start = structure;
+        if result.is_err() {
             return Ok(false);
         }
         self.finish(problem, stats, out);
@@ -357,7 +365,7 @@ impl ShapeSolver {
         max_changes: usize,
     ) -> Result<()> {
         self.visited.clear();
-        self.visited.push(structure.signature(4.0 * tol.merge_gap));
+        self.visited.insert(structure, 4.0 * tol.merge_gap);
         let mut candidate = Structure::default();
         let mut fallback: Option<(Structure, Vec<Violation>)> = None;
         // The valid structure whose placement came closest, in case the search ends without
@@ -368,7 +376,15 @@ impl ShapeSolver {
             |this: &mut Self, best: Option<(f64, Structure)>, stats: &mut SolveStats, err: Error| -> Result<()> {
                 match best {
                     Some((shift, mut s)) if shift <= accept => {
-                        build_mesh(problem, &this.base, &mut s, tol, &mut this.nodes, &mut this.map);
+                        build_mesh(
+                            problem,
+                            &this.base,
+                            &mut s,
+                            tol,
+                            &mut this.nodes,
+                            &mut this.mesh_scratch,
+                            &mut this.map,
+                        );
                         this.system.solve(problem, &this.nodes, ContactModel::Clamped).map_err(|_| {
                             Error::NonConvergence("the best contact structure leaves the beam unsupported".into())
                         })?;
@@ -451,9 +467,7 @@ impl ShapeSolver {
         while !self.violations.is_empty() {
             let v = self.violations.remove(0);
             apply(structure, v.change, problem.length, tol, candidate);
-            let sig = candidate.signature(4.0 * tol.merge_gap);
-            if !self.visited.contains(&sig) {
-                self.visited.push(sig);
+            if self.visited.insert(candidate, 4.0 * tol.merge_gap) {
                 std::mem::swap(structure, candidate);
                 return true;
             }
@@ -484,7 +498,7 @@ impl ShapeSolver {
         };
         for _ in 0..self.options.max_newton_iterations {
             stats.refinements += 1;
-            build_mesh(problem, &self.base, structure, tol, &mut self.nodes, &mut self.map);
+            build_mesh(problem, &self.base, structure, tol, &mut self.nodes, &mut self.mesh_scratch, &mut self.map);
             if self.system.solve(problem, &self.nodes, ContactModel::Clamped).is_err() {
                 return Err(Error::NonConvergence("the contact structure leaves the beam unsupported".into()));
             }
@@ -507,7 +521,7 @@ impl ShapeSolver {
                 backtracks += 1;
                 scale *= 0.5;
                 *structure = previous.clone();
-                build_mesh(problem, &self.base, structure, tol, &mut self.nodes, &mut self.map);
+                build_mesh(problem, &self.base, structure, tol, &mut self.nodes, &mut self.mesh_scratch, &mut self.map);
                 if self.system.solve(problem, &self.nodes, ContactModel::Clamped).is_err() {
                     return Ok(false);
                 }

@@ -71,10 +71,16 @@ impl System {
         self.rhs.clear();
         self.rhs.resize(n, 0.0);
         self.elements.clear();
+        // Element middles increase along the beam: walk the cells instead of searching.
+        let last_cell = problem.cells.len() - 1;
+        let mut cell = 0;
         for e in 0..nn - 1 {
             let (a, b) = (&nodes[e], &nodes[e + 1]);
             let h = b.s - a.s;
-            let cell = problem.cell_at(0.5 * (a.s + b.s));
+            let mid = 0.5 * (a.s + b.s);
+            while cell < last_cell && problem.cells[cell].end <= mid {
+                cell += 1;
+            }
             let c = &problem.cells[cell];
             // Only the ground can carry a flat zone: a beam pressed flat against a roof would
             // need the roof to pull on it to hold its weight.

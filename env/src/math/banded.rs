@@ -11,10 +11,22 @@ pub const BAND: usize = 3;
 /// A symmetric matrix with entries `A(i, j)` for `|i − j| ≤ 3`, stored by rows as
 /// `[A(i,i), A(i,i−1), A(i,i−2), A(i,i−3)]`. After [`BandedMatrix::factor`] the same
 /// storage holds `1 / D(i)` and the multipliers `L(i, i−k)`.
-#[derive(Clone, Debug, Default)]
+#[derive(Debug, Default)]
 pub struct BandedMatrix {
     rows: Vec<[f64; BAND + 1]>,
     factored: bool,
+}
+
+impl Clone for BandedMatrix {
+    fn clone(&self) -> Self {
+        Self { rows: self.rows.clone(), factored: self.factored }
+    }
+
+    /// Reuses the buffer (the system copies its assembled matrix at every solve).
+    fn clone_from(&mut self, source: &Self) {
+        self.rows.clone_from(&source.rows);
+        self.factored = source.factored;
+    }
 }
 
 /// Returned by [`BandedMatrix::factor`] when a pivot vanishes: the matrix is singular,
@@ -89,6 +101,16 @@ impl BandedMatrix {
     /// `(A x)_i` for one row `i` (before factorisation).
     pub fn row_dot(&self, i: usize, x: &[f64]) -> f64 {
         let n = self.rows.len();
+        if i >= BAND && i + BAND < n {
+            let rows: &[[f64; BAND + 1]; 2 * BAND + 1] = (&self.rows[i - BAND..=i + BAND]).try_into().unwrap();
+            let x: &[f64; 2 * BAND + 1] = (&x[i - BAND..=i + BAND]).try_into().unwrap();
+            let r = &rows[BAND];
+            return r[0] * x[BAND]
+                + (r[1] * x[BAND - 1] + r[2] * x[BAND - 2] + r[3] * x[BAND - 3])
+                + (rows[BAND + 1][1] * x[BAND + 1]
+                    + rows[BAND + 2][2] * x[BAND + 2]
+                    + rows[BAND + 3][3] * x[BAND + 3]);
+        }
         let mut s = self.rows[i][0] * x[i];
         for k in 1..=BAND.min(i) {
             s += self.rows[i][k] * x[i - k];
@@ -108,6 +130,20 @@ impl BandedMatrix {
     pub fn fix(&mut self, i: usize, value: f64, rhs: &mut [f64]) {
         debug_assert!(!self.factored);
         let n = self.rows.len();
+        if i >= BAND && i + BAND < n {
+            // Interior row: the seven rows around it, no bounds checks.
+            let rows: &mut [[f64; BAND + 1]; 2 * BAND + 1] = (&mut self.rows[i - BAND..=i + BAND]).try_into().unwrap();
+            let b: &mut [f64; 2 * BAND + 1] = (&mut rhs[i - BAND..=i + BAND]).try_into().unwrap();
+            for k in 1..=BAND {
+                b[BAND - k] -= rows[BAND][k] * value;
+                rows[BAND][k] = 0.0;
+                b[BAND + k] -= rows[BAND + k][k] * value;
+                rows[BAND + k][k] = 0.0;
+            }
+            rows[BAND][0] = 1.0;
+            b[BAND] = value;
+            return;
+        }
         for k in 1..=BAND.min(i) {
             let j = i - k;
             rhs[j] -= self.rows[i][k] * value;
