@@ -13,15 +13,17 @@
 //! from there, tries again on finer meshes.
 
 use super::events::{apply, violations, Violation};
-use super::features::{build_mesh, structure_of_into, Feature, FeatureNodes, MeshScratch, Structure, Visited};
-use super::mesh::{build_base_nodes, Node, NodeContact, NodeOrigin};
-use super::newton::{Newton, Which};
+use super::features::{build_mesh, structure_of_into, FeatureNodes, MeshScratch, Structure, Visited};
+use super::mesh::{build_base_nodes, Node, NodeContact};
+use super::newton::Newton;
 use super::problem::ShapeProblem;
 use super::shape::{Shape, SolveStats};
 use super::structure::find_structure;
 use super::system::{ContactModel, System};
 use super::tolerances::Tolerances;
 use crate::error::{Error, Result};
+
+mod placement;
 
 /// Cold starts try the structure stage on the base mesh and, if the search does not settle
 /// from there, on meshes this many times finer.
@@ -37,8 +39,6 @@ const FALLBACK_ELEMENTS: f64 = 1000.0;
 /// Structure changes a warm search may make before it gives way to a cold start (a cold
 /// start finds a structure that changed a lot faster than many single changes).
 const WARM_CHANGES: usize = 4;
-/// Step halvings tried when a Newton step does not reduce the residual.
-const BACKTRACKS: usize = 5;
 
 /// Settings of the shape solver.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -473,148 +473,5 @@ impl ShapeSolver {
             }
         }
         false
-    }
-
-    /// Newton placement of the features of `structure`; leaves the last state solved.
-    /// Returns true when the residuals are within tolerance.
-    fn place(
-        &mut self,
-        problem: &ShapeProblem,
-        tol: &Tolerances,
-        structure: &mut Structure,
-        stats: &mut SolveStats,
-    ) -> Result<bool> {
-        let max_step = self.options.structure_element;
-        let mut previous = structure.clone();
-        let mut previous_residual = f64::INFINITY;
-        let mut scale: f64 = 1.0;
-        let mut backtracks = 0;
-        // If Newton stalls with every predicted shift below the feature height, the contacts
-        // are where the shape can tell (a stalled micro-structure, far below any effect).
-        let mut last_shift = f64::INFINITY;
-        let stalled = |last_shift: f64, stats: &mut SolveStats| {
-            stats.residual_shift = last_shift;
-            Ok(last_shift <= tol.feature_height)
-        };
-        for _ in 0..self.options.max_newton_iterations {
-            stats.refinements += 1;
-            build_mesh(problem, &self.base, structure, tol, &mut self.nodes, &mut self.mesh_scratch, &mut self.map);
-            if self.system.solve(problem, &self.nodes, ContactModel::Clamped).is_err() {
-                return Err(Error::NonConvergence("the contact structure leaves the beam unsupported".into()));
-            }
-            let r = self.newton.evaluate(structure, &self.map, &self.nodes, &self.system, tol, &self.jumps);
-            if self.options.trace {
-                let us: Vec<String> = self
-                    .newton
-                    .unknowns
-                    .iter()
-                    .map(|u| format!("{}{:?}@{:.4}:{:.1e}", u.feature, u.which, self.nodes[u.node].s * 100.0, u.scaled))
-                    .collect();
-                eprintln!("    newton: residual {r:.3e} (scale {scale}) {}", us.join(" "));
-            }
-            if r <= 1.0 {
-                stats.residual_shift = 0.0;
-                return Ok(true);
-            }
-            if r > previous_residual && backtracks < BACKTRACKS {
-                // No progress: go back and take half the step.
-                backtracks += 1;
-                scale *= 0.5;
-                *structure = previous.clone();
-                build_mesh(problem, &self.base, structure, tol, &mut self.nodes, &mut self.mesh_scratch, &mut self.map);
-                if self.system.solve(problem, &self.nodes, ContactModel::Clamped).is_err() {
-                    return Ok(false);
-                }
-                self.newton.evaluate(structure, &self.map, &self.nodes, &self.system, tol, &self.jumps);
-            } else if r > previous_residual {
-                return stalled(last_shift, stats);
-            } else {
-                // Progress: widen the trust region again, gradually.
-                previous_residual = r;
-                previous.clone_from(structure);
-                scale = (2.0 * scale).min(1.0);
-                backtracks = 0;
-            }
-            let mut shifts = std::mem::take(&mut self.shifts);
-            self.newton.shifts(&self.system, &mut shifts);
-            // Placed as well as the mesh allows: every remaining shift is below the position
-            // tolerance, or keeps a feature within reach of the breakpoint it sits on.
-            let placed = self.newton.unknowns.iter().zip(&shifts).all(|(u, d)| {
-                let at_breakpoint = self.nodes[u.node].origin == NodeOrigin::Breakpoint;
-                d.abs() <= tol.position || (at_breakpoint && d.abs() < tol.min_gap)
-            });
-            if placed {
-                self.shifts = shifts;
-                stats.residual_shift = 0.0;
-                return Ok(true);
-            }
-            last_shift = shifts.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-            let biggest = shifts.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-            let damp = scale * if biggest > max_step { max_step / biggest } else { 1.0 };
-            let count = structure.features.len();
-            let moved = self.move_features(problem, tol, structure, &shifts, damp);
-            self.shifts = shifts;
-            if !moved {
-                return stalled(last_shift, stats);
-            }
-            if structure.features.len() != count {
-                // Features merged: a new structure, whose residual is not comparable.
-                previous_residual = f64::INFINITY;
-                previous.clone_from(structure);
-                scale = 1.0;
-            }
-        }
-        stalled(last_shift, stats)
-    }
-
-    /// Applies damped Newton shifts to the feature positions, keeping features in order and
-    /// stopping zone edges that would grow across a jump in EIκ. Returns false if nothing
-    /// could move.
-    fn move_features(
-        &mut self,
-        problem: &ShapeProblem,
-        tol: &Tolerances,
-        structure: &mut Structure,
-        shifts: &[f64],
-        damp: f64,
-    ) -> bool {
-        let l = problem.length;
-        let mut moved = false;
-        for (u, &d) in self.newton.unknowns.iter().zip(shifts) {
-            let shift = d * damp;
-            if !shift.is_finite() || shift == 0.0 {
-                continue;
-            }
-            let f = &mut structure.features[u.feature];
-            match (f, u.which) {
-                (Feature::Point { s, .. }, Which::Point) => {
-                    *s = (*s + shift).clamp(tol.min_gap, l - tol.min_gap);
-                    moved = true;
-                }
-                (Feature::Zone { start, end }, Which::Start) => {
-                    let mut to = (*start + shift).clamp(0.0, *end - 0.25 * tol.merge_gap);
-                    if shift < 0.0 {
-                        if let Some(&j) = self.jumps.iter().rev().find(|&&j| j < *start - tol.min_gap && j >= to) {
-                            to = j; // cannot grow across a jump
-                        }
-                    }
-                    moved |= (to - *start).abs() > 0.0;
-                    *start = to;
-                }
-                (Feature::Zone { start, end }, Which::End) => {
-                    let mut to = (*end + shift).clamp(*start + 0.25 * tol.merge_gap, l);
-                    if shift > 0.0 {
-                        if let Some(&j) = self.jumps.iter().find(|&&j| j > *end + tol.min_gap && j <= to) {
-                            to = j;
-                        }
-                    }
-                    moved |= (to - *end).abs() > 0.0;
-                    *end = to;
-                }
-                _ => {}
-            }
-        }
-        structure.normalize(tol.merge_gap);
-        moved
     }
 }
