@@ -39,6 +39,10 @@ const FALLBACK_ELEMENTS: f64 = 1000.0;
 /// Structure changes a warm search may make before it gives way to a cold start (a cold
 /// start finds a structure that changed a lot faster than many single changes).
 const WARM_CHANGES: usize = 4;
+/// A warm search gives way to a cold start as soon as a placement stalls with Newton still
+/// predicting a contact shift above this many structure-stage elements: the contacts are
+/// nowhere near where the start put them, and single changes only creep towards them.
+const WARM_GIVE_UP_SHIFT: f64 = 1.0;
 
 /// Settings of the shape solver.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -91,6 +95,8 @@ pub struct ShapeSolver {
     jumps: Vec<f64>,
     shifts: Vec<f64>,
     violations: Vec<Violation>,
+    /// The fixed edges of zones the last Newton step squeezed to their shortest length.
+    squeezed: Vec<f64>,
     visited: Visited,
     /// The warm start's structure (a reused buffer).
     start: Structure,
@@ -372,6 +378,10 @@ impl ShapeSolver {
         // meeting the strict tolerances.
         let mut best: Option<(f64, Structure)> = None;
         let accept = ACCEPTABLE_SHIFT * problem.length;
+        let give_up = WARM_GIVE_UP_SHIFT * self.options.structure_element;
+        // Warm searches (a few changes from a nearby solution) may shortcut; cold ones keep
+        // to the plain active-set rules, which settle more hard cases.
+        let warm = max_changes == WARM_CHANGES;
         let finish =
             |this: &mut Self, best: Option<(f64, Structure)>, stats: &mut SolveStats, err: Error| -> Result<()> {
                 match best {
@@ -395,7 +405,16 @@ impl ShapeSolver {
                 }
             };
         for _ in 0..max_changes {
-            let placed = match self.place(problem, tol, structure, stats) {
+            let placed = match self.place(problem, tol, structure, stats, warm) {
+                Ok(false) if warm && stats.residual_shift > give_up => {
+                    if self.options.trace {
+                        eprintln!(
+                            "  warm placement stalled {:.2e} m away: {:?}",
+                            stats.residual_shift, structure.features
+                        );
+                    }
+                    return Err(Error::NonConvergence("the warm start's contacts are far from the solution".into()));
+                }
                 Ok(p) => p,
                 Err(e) => {
                     if self.options.trace {

@@ -17,13 +17,15 @@ const BACKTRACKS: usize = 5;
 
 impl ShapeSolver {
     /// Newton placement of the features of `structure`; leaves the last state solved.
-    /// Returns true when the residuals are within tolerance.
+    /// Returns true when the residuals are within tolerance. With `contract`, zones Newton
+    /// squeezes to nothing become points on the way.
     pub(super) fn place(
         &mut self,
         problem: &ShapeProblem,
         tol: &Tolerances,
         structure: &mut Structure,
         stats: &mut SolveStats,
+        contract: bool,
     ) -> Result<bool> {
         let max_step = self.options.structure_element;
         let mut previous = structure.clone();
@@ -33,6 +35,7 @@ impl ShapeSolver {
         // If Newton stalls with every predicted shift below the feature height, the contacts
         // are where the shape can tell (a stalled micro-structure, far below any effect).
         let mut last_shift = f64::INFINITY;
+        let mut squeezed_before = false;
         let stalled = |last_shift: f64, stats: &mut SolveStats| {
             stats.residual_shift = last_shift;
             Ok(last_shift <= tol.feature_height)
@@ -98,6 +101,14 @@ impl ShapeSolver {
             if !moved {
                 return stalled(last_shift, stats);
             }
+            // A zone Newton has squeezed to its shortest length twice running wants to vanish:
+            // it becomes a point (a tip at a beam end), as the structure search would make it
+            // after a stalled placement, without the futile backtracking in between.
+            let squeezed_now = !self.squeezed.is_empty();
+            if contract && squeezed_now && squeezed_before {
+                self.contract_squeezed(problem.length, tol, structure);
+            }
+            squeezed_before = squeezed_now && !squeezed_before;
             if structure.features.len() != count {
                 // Features merged: a new structure, whose residual is not comparable.
                 previous_residual = f64::INFINITY;
@@ -121,6 +132,8 @@ impl ShapeSolver {
     ) -> bool {
         let l = problem.length;
         let mut moved = false;
+        self.squeezed.clear();
+        let shortest = 0.25 * tol.merge_gap;
         for (u, &d) in self.newton.unknowns.iter().zip(shifts) {
             let shift = d * damp;
             if !shift.is_finite() || shift == 0.0 {
@@ -133,7 +146,10 @@ impl ShapeSolver {
                     moved = true;
                 }
                 (Feature::Zone { start, end }, Which::Start) => {
-                    let mut to = (*start + shift).clamp(0.0, *end - 0.25 * tol.merge_gap);
+                    if *start + shift > *end - shortest {
+                        self.squeezed.push(*end);
+                    }
+                    let mut to = (*start + shift).clamp(0.0, *end - shortest);
                     if shift < 0.0 {
                         if let Some(&j) = self.jumps.iter().rev().find(|&&j| j < *start - tol.min_gap && j >= to) {
                             to = j; // cannot grow across a jump
@@ -143,7 +159,10 @@ impl ShapeSolver {
                     *start = to;
                 }
                 (Feature::Zone { start, end }, Which::End) => {
-                    let mut to = (*end + shift).clamp(*start + 0.25 * tol.merge_gap, l);
+                    if *end + shift < *start + shortest {
+                        self.squeezed.push(*start);
+                    }
+                    let mut to = (*end + shift).clamp(*start + shortest, l);
                     if shift > 0.0 {
                         if let Some(&j) = self.jumps.iter().find(|&&j| j > *end + tol.min_gap && j <= to) {
                             to = j;
@@ -157,5 +176,58 @@ impl ShapeSolver {
         }
         structure.normalize(tol.merge_gap);
         moved
+    }
+
+    /// Replaces each zone squeezed in the last [`ShapeSolver::move_features`] (it holds the
+    /// edge that did not move) by a point at its middle, or by the tip if it touches a beam
+    /// end.
+    fn contract_squeezed(&mut self, length: f64, tol: &Tolerances, structure: &mut Structure) {
+        for f in structure.features.iter_mut() {
+            let Feature::Zone { start, end } = *f else { continue };
+            let held = self.squeezed.iter().any(|&p| p >= start - tol.min_gap && p <= end + tol.min_gap);
+            if !held || end - start > 0.5 * tol.merge_gap {
+                continue;
+            }
+            let s = if start <= 0.0 {
+                0.0
+            } else if end >= length {
+                length
+            } else {
+                0.5 * (start + end)
+            };
+            if self.options.trace {
+                eprintln!(
+                    "    squeezed zone {:.4}-{:.4} cm becomes a point at {:.4}",
+                    start * 100.0,
+                    end * 100.0,
+                    s * 100.0
+                );
+            }
+            *f = Feature::Point { s, side: crate::beam::mesh::Side::Ground };
+        }
+        structure.normalize(tol.merge_gap);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::beam::{Shape, ShapeSolver, SolverOptions};
+    use crate::robot::Robot;
+
+    /// Along the gait ramp the end zone shrinks to a tip between two sub-steps: the warm
+    /// search must find the tip itself instead of restarting cold.
+    #[test]
+    fn warm_start_contracts_a_vanishing_end_zone() {
+        let robot = Robot::default_robot();
+        let at = |a: f64| robot.problem(&[520.0, 520.0 * a, -1500.0 * a, 520.0 * a, 0.0]).unwrap();
+        let mut solver = ShapeSolver::new(SolverOptions::default()).unwrap();
+        let mut shape = Shape::default();
+        solver.solve_into(&at(0.625), &mut shape).unwrap();
+        assert!(shape.contacts().last().is_some_and(|c| c.end - c.start > 1e-3), "starts with an end zone");
+        solver.solve_into(&at(0.5), &mut shape).unwrap();
+        let stats = shape.stats();
+        assert!(stats.warm && !stats.restarted && !stats.approximate, "{stats:?}");
+        let tip = *shape.contacts().last().unwrap();
+        assert!(tip.end - tip.start == 0.0 && (tip.end - shape.length()).abs() < 1e-12, "{tip:?}");
     }
 }
