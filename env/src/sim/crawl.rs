@@ -15,7 +15,7 @@ use super::clearance::shape_clearance;
 use super::gait::Gait;
 use super::roof::{Clearance, Roof, RoofLoss};
 use crate::beam::contact::ContactLoad;
-use crate::beam::{Shape, ShapeProblem, SolverOptions};
+use crate::beam::{Shape, ShapeProblem, SolveStats, SolverOptions};
 use crate::error::{Error, Result};
 use crate::robot::{FrictionZone, Robot};
 use crate::sim::voltage_path::PathSolver;
@@ -308,15 +308,27 @@ impl Crawler {
         let distance = |a: &[f64]| a.iter().zip(v).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
         let cached =
             slot.and_then(|k| self.cycle_cache.get(k)).filter(|(cv, _)| distance(cv) < distance(&self.voltages));
-        let robot = &self.robot;
-        self.path.solve(
-            &self.problem,
-            |v, p| robot.cells_into(v, &mut p.cells),
-            (&self.voltages, &self.shape),
-            cached.map(|(_, shape)| shape),
-            v,
-            &mut self.next,
-        )?;
+        match cached {
+            // The same voltages as this sub-step of the last cycle: the same problem, whose
+            // (unique) exact solution is the cached shape. Reuse it rather than solve again.
+            Some((cv, shape)) if cv.as_slice() == v && shape.is_solved() && !shape.stats().approximate => {
+                self.next.clone_from(shape);
+                let reused =
+                    SolveStats { factorizations: 0, refinements: 0, warm: true, restarted: false, ..shape.stats() };
+                self.next.stats = reused;
+            }
+            _ => {
+                let robot = &self.robot;
+                self.path.solve(
+                    &self.problem,
+                    |v, p| robot.cells_into(v, &mut p.cells),
+                    (&self.voltages, &self.shape),
+                    cached.map(|(_, shape)| shape),
+                    v,
+                    &mut self.next,
+                )?;
+            }
+        }
         if let Some(k) = slot {
             if self.cycle_cache.len() <= k {
                 self.cycle_cache.resize(k + 1, (Vec::new(), Shape::default()));
