@@ -40,7 +40,13 @@ pub fn settle(
     let mut keep: Vec<usize> = Vec::new(); // releases that would leave the beam unsupported
     let mut one_at_a_time = false;
     for iteration in 0..max_iterations {
-        if system.solve(problem, nodes, model).is_err() {
+        // Only contact states change between iterations: the assembly can be reused.
+        let solved = if iteration == 0 {
+            system.solve(problem, nodes, model)
+        } else {
+            system.solve_contacts(problem, nodes, model)
+        };
+        if solved.is_err() {
             if previous.is_empty() {
                 return Err(Error::NoEquilibrium(
                     "nothing holds the beam: no support and no obstacle contact can carry its load".into(),

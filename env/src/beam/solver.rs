@@ -89,6 +89,8 @@ pub struct ShapeSolver {
     newton: Newton,
     nodes: Vec<Node>,
     mesh_scratch: MeshScratch,
+    /// Nodes of the cold structure stage's mesh (a reused buffer).
+    structure_nodes: Vec<Node>,
     base: Vec<Node>,
     positions: Vec<f64>,
     map: Vec<FeatureNodes>,
@@ -226,14 +228,16 @@ impl ShapeSolver {
         let mut result = Err(Error::NonConvergence("not started".into()));
         let mut level = 0;
         while result.is_err() && level < COLD_LEVELS {
-            let mut fine = Vec::new();
+            let mut fine = std::mem::take(&mut self.structure_nodes);
             let h = self.options.structure_element / STRUCTURE_REFINEMENT.powi(level as i32);
             build_base_nodes(problem, h, tol.min_gap, &mut self.positions, &mut fine);
             if level > 0 || stats.warm {
                 stats.restarted = true;
             }
-            let mut structure =
-                find_structure(problem, &mut fine, &mut self.system, tol, self.options.max_active_set_iterations)?;
+            let found =
+                find_structure(problem, &mut fine, &mut self.system, tol, self.options.max_active_set_iterations);
+            self.structure_nodes = fine;
+            let mut structure = found?;
             if self.options.trace {
                 eprintln!("structure stage (h = {:.3} cm): {:?}", h * 100.0, structure.features);
             }

@@ -57,6 +57,9 @@ pub struct System {
     polys: Vec<Quartic>,
     /// Number of factorisations since creation (a cost counter).
     pub factorizations: u64,
+    /// True when the held assembly used the pinned model (it is then independent of the
+    /// contact states).
+    pinned_assembly: bool,
 }
 
 /// Relative pivot threshold below which the system counts as singular.
@@ -107,6 +110,31 @@ impl System {
         }
         self.original.clone_from(&self.matrix);
         self.rhs_original.clone_from(&self.rhs);
+        self.pinned_assembly = model == ContactModel::Pinned;
+        self.constrain_and_solve(nodes, model)
+    }
+
+    /// [`System::solve`] after a change of contact states only: the same problem and node
+    /// positions as the last solve. With the pinned model the assembly does not depend on
+    /// the contacts and is reused; otherwise this is a full solve.
+    pub fn solve_contacts(
+        &mut self,
+        problem: &ShapeProblem,
+        nodes: &[Node],
+        model: ContactModel,
+    ) -> Result<(), SingularPivot> {
+        if !(model == ContactModel::Pinned && self.pinned_assembly && self.original.len() == 2 * nodes.len()) {
+            return self.solve(problem, nodes, model);
+        }
+        self.matrix.clone_from(&self.original);
+        self.rhs.clone_from(&self.rhs_original);
+        self.constrain_and_solve(nodes, model)
+    }
+
+    /// Prescribes the supported and touching unknowns of the assembled system, factors and
+    /// solves it.
+    fn constrain_and_solve(&mut self, nodes: &[Node], model: ContactModel) -> Result<(), SingularPivot> {
+        let n = 2 * nodes.len();
         self.fixed.clear();
         self.fixed.resize(n, false);
         for (i, node) in nodes.iter().enumerate() {
