@@ -13,15 +13,17 @@
 //! from there, tries again on finer meshes.
 
 use super::events::{apply, violations, Violation};
-use super::features::{build_mesh, structure_of, Feature, FeatureNodes, Structure};
-use super::mesh::{build_base_nodes, Node, NodeContact, NodeOrigin};
-use super::newton::{Newton, Which};
+use super::features::{build_mesh, structure_of_into, FeatureNodes, MeshScratch, Structure, Visited};
+use super::mesh::{build_base_nodes, Node, NodeContact};
+use super::newton::Newton;
 use super::problem::ShapeProblem;
 use super::shape::{Shape, SolveStats};
 use super::structure::find_structure;
 use super::system::{ContactModel, System};
 use super::tolerances::Tolerances;
 use crate::error::{Error, Result};
+
+mod placement;
 
 /// Cold starts try the structure stage on the base mesh and, if the search does not settle
 /// from there, on meshes this many times finer.
@@ -37,8 +39,10 @@ const FALLBACK_ELEMENTS: f64 = 1000.0;
 /// Structure changes a warm search may make before it gives way to a cold start (a cold
 /// start finds a structure that changed a lot faster than many single changes).
 const WARM_CHANGES: usize = 4;
-/// Step halvings tried when a Newton step does not reduce the residual.
-const BACKTRACKS: usize = 5;
+/// A warm search gives way to a cold start as soon as a placement stalls with Newton still
+/// predicting a contact shift above this many structure-stage elements: the contacts are
+/// nowhere near where the start put them, and single changes only creep towards them.
+const WARM_GIVE_UP_SHIFT: f64 = 1.0;
 
 /// Settings of the shape solver.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -84,13 +88,20 @@ pub struct ShapeSolver {
     system: System,
     newton: Newton,
     nodes: Vec<Node>,
+    mesh_scratch: MeshScratch,
+    /// Nodes of the cold structure stage's mesh (a reused buffer).
+    structure_nodes: Vec<Node>,
     base: Vec<Node>,
     positions: Vec<f64>,
     map: Vec<FeatureNodes>,
     jumps: Vec<f64>,
     shifts: Vec<f64>,
     violations: Vec<Violation>,
-    visited: Vec<Vec<i64>>,
+    /// The fixed edges of zones the last Newton step squeezed to their shortest length.
+    squeezed: Vec<f64>,
+    visited: Visited,
+    /// The warm start's structure (a reused buffer).
+    start: Structure,
     base_key: Option<BaseKey>,
     solve_count: u64,
     /// The system's factorisation count when the current solve began.
@@ -150,8 +161,10 @@ impl ShapeSolver {
         let mut result = Err(Error::NonConvergence("not started".into()));
         if self.usable_start(shape, problem, &tol) {
             stats.warm = true;
-            let mut structure = structure_of(shape.nodes());
+            let mut structure = std::mem::take(&mut self.start);
+            structure_of_into(shape.nodes(), &mut structure);
             result = self.search(problem, &tol, &mut structure, &mut stats, WARM_CHANGES);
+            self.start = structure;
             stats.restarted = result.is_err();
         }
         if result.is_err() {
@@ -180,8 +193,11 @@ impl ShapeSolver {
             return Ok(false);
         }
         let mut stats = SolveStats { warm: true, ..SolveStats::default() };
-        let mut structure = structure_of(start.nodes());
-        if self.search(problem, &tol, &mut structure, &mut stats, WARM_CHANGES).is_err() {
+        let mut structure = std::mem::take(&mut self.start);
+        structure_of_into(start.nodes(), &mut structure);
+        let result = self.search(problem, &tol, &mut structure, &mut stats, WARM_CHANGES);
+        self.start = structure;
+        if result.is_err() {
             return Ok(false);
         }
         self.finish(problem, stats, out);
@@ -212,14 +228,16 @@ impl ShapeSolver {
         let mut result = Err(Error::NonConvergence("not started".into()));
         let mut level = 0;
         while result.is_err() && level < COLD_LEVELS {
-            let mut fine = Vec::new();
+            let mut fine = std::mem::take(&mut self.structure_nodes);
             let h = self.options.structure_element / STRUCTURE_REFINEMENT.powi(level as i32);
             build_base_nodes(problem, h, tol.min_gap, &mut self.positions, &mut fine);
             if level > 0 || stats.warm {
                 stats.restarted = true;
             }
-            let mut structure =
-                find_structure(problem, &mut fine, &mut self.system, tol, self.options.max_active_set_iterations)?;
+            let found =
+                find_structure(problem, &mut fine, &mut self.system, tol, self.options.max_active_set_iterations);
+            self.structure_nodes = fine;
+            let mut structure = found?;
             if self.options.trace {
                 eprintln!("structure stage (h = {:.3} cm): {:?}", h * 100.0, structure.features);
             }
@@ -357,18 +375,30 @@ impl ShapeSolver {
         max_changes: usize,
     ) -> Result<()> {
         self.visited.clear();
-        self.visited.push(structure.signature(4.0 * tol.merge_gap));
+        self.visited.insert(structure, 4.0 * tol.merge_gap);
         let mut candidate = Structure::default();
         let mut fallback: Option<(Structure, Vec<Violation>)> = None;
         // The valid structure whose placement came closest, in case the search ends without
         // meeting the strict tolerances.
         let mut best: Option<(f64, Structure)> = None;
         let accept = ACCEPTABLE_SHIFT * problem.length;
+        let give_up = WARM_GIVE_UP_SHIFT * self.options.structure_element;
+        // Warm searches (a few changes from a nearby solution) may shortcut; cold ones keep
+        // to the plain active-set rules, which settle more hard cases.
+        let warm = max_changes == WARM_CHANGES;
         let finish =
             |this: &mut Self, best: Option<(f64, Structure)>, stats: &mut SolveStats, err: Error| -> Result<()> {
                 match best {
                     Some((shift, mut s)) if shift <= accept => {
-                        build_mesh(problem, &this.base, &mut s, tol, &mut this.nodes, &mut this.map);
+                        build_mesh(
+                            problem,
+                            &this.base,
+                            &mut s,
+                            tol,
+                            &mut this.nodes,
+                            &mut this.mesh_scratch,
+                            &mut this.map,
+                        );
                         this.system.solve(problem, &this.nodes, ContactModel::Clamped).map_err(|_| {
                             Error::NonConvergence("the best contact structure leaves the beam unsupported".into())
                         })?;
@@ -379,7 +409,16 @@ impl ShapeSolver {
                 }
             };
         for _ in 0..max_changes {
-            let placed = match self.place(problem, tol, structure, stats) {
+            let placed = match self.place(problem, tol, structure, stats, warm) {
+                Ok(false) if warm && stats.residual_shift > give_up => {
+                    if self.options.trace {
+                        eprintln!(
+                            "  warm placement stalled {:.2e} m away: {:?}",
+                            stats.residual_shift, structure.features
+                        );
+                    }
+                    return Err(Error::NonConvergence("the warm start's contacts are far from the solution".into()));
+                }
                 Ok(p) => p,
                 Err(e) => {
                     if self.options.trace {
@@ -451,157 +490,11 @@ impl ShapeSolver {
         while !self.violations.is_empty() {
             let v = self.violations.remove(0);
             apply(structure, v.change, problem.length, tol, candidate);
-            let sig = candidate.signature(4.0 * tol.merge_gap);
-            if !self.visited.contains(&sig) {
-                self.visited.push(sig);
+            if self.visited.insert(candidate, 4.0 * tol.merge_gap) {
                 std::mem::swap(structure, candidate);
                 return true;
             }
         }
         false
-    }
-
-    /// Newton placement of the features of `structure`; leaves the last state solved.
-    /// Returns true when the residuals are within tolerance.
-    fn place(
-        &mut self,
-        problem: &ShapeProblem,
-        tol: &Tolerances,
-        structure: &mut Structure,
-        stats: &mut SolveStats,
-    ) -> Result<bool> {
-        let max_step = self.options.structure_element;
-        let mut previous = structure.clone();
-        let mut previous_residual = f64::INFINITY;
-        let mut scale: f64 = 1.0;
-        let mut backtracks = 0;
-        // If Newton stalls with every predicted shift below the feature height, the contacts
-        // are where the shape can tell (a stalled micro-structure, far below any effect).
-        let mut last_shift = f64::INFINITY;
-        let stalled = |last_shift: f64, stats: &mut SolveStats| {
-            stats.residual_shift = last_shift;
-            Ok(last_shift <= tol.feature_height)
-        };
-        for _ in 0..self.options.max_newton_iterations {
-            stats.refinements += 1;
-            build_mesh(problem, &self.base, structure, tol, &mut self.nodes, &mut self.map);
-            if self.system.solve(problem, &self.nodes, ContactModel::Clamped).is_err() {
-                return Err(Error::NonConvergence("the contact structure leaves the beam unsupported".into()));
-            }
-            let r = self.newton.evaluate(structure, &self.map, &self.nodes, &self.system, tol, &self.jumps);
-            if self.options.trace {
-                let us: Vec<String> = self
-                    .newton
-                    .unknowns
-                    .iter()
-                    .map(|u| format!("{}{:?}@{:.4}:{:.1e}", u.feature, u.which, self.nodes[u.node].s * 100.0, u.scaled))
-                    .collect();
-                eprintln!("    newton: residual {r:.3e} (scale {scale}) {}", us.join(" "));
-            }
-            if r <= 1.0 {
-                stats.residual_shift = 0.0;
-                return Ok(true);
-            }
-            if r > previous_residual && backtracks < BACKTRACKS {
-                // No progress: go back and take half the step.
-                backtracks += 1;
-                scale *= 0.5;
-                *structure = previous.clone();
-                build_mesh(problem, &self.base, structure, tol, &mut self.nodes, &mut self.map);
-                if self.system.solve(problem, &self.nodes, ContactModel::Clamped).is_err() {
-                    return Ok(false);
-                }
-                self.newton.evaluate(structure, &self.map, &self.nodes, &self.system, tol, &self.jumps);
-            } else if r > previous_residual {
-                return stalled(last_shift, stats);
-            } else {
-                // Progress: widen the trust region again, gradually.
-                previous_residual = r;
-                previous.clone_from(structure);
-                scale = (2.0 * scale).min(1.0);
-                backtracks = 0;
-            }
-            let mut shifts = std::mem::take(&mut self.shifts);
-            self.newton.shifts(&self.system, &mut shifts);
-            // Placed as well as the mesh allows: every remaining shift is below the position
-            // tolerance, or keeps a feature within reach of the breakpoint it sits on.
-            let placed = self.newton.unknowns.iter().zip(&shifts).all(|(u, d)| {
-                let at_breakpoint = self.nodes[u.node].origin == NodeOrigin::Breakpoint;
-                d.abs() <= tol.position || (at_breakpoint && d.abs() < tol.min_gap)
-            });
-            if placed {
-                self.shifts = shifts;
-                stats.residual_shift = 0.0;
-                return Ok(true);
-            }
-            last_shift = shifts.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-            let biggest = shifts.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-            let damp = scale * if biggest > max_step { max_step / biggest } else { 1.0 };
-            let count = structure.features.len();
-            let moved = self.move_features(problem, tol, structure, &shifts, damp);
-            self.shifts = shifts;
-            if !moved {
-                return stalled(last_shift, stats);
-            }
-            if structure.features.len() != count {
-                // Features merged: a new structure, whose residual is not comparable.
-                previous_residual = f64::INFINITY;
-                previous.clone_from(structure);
-                scale = 1.0;
-            }
-        }
-        stalled(last_shift, stats)
-    }
-
-    /// Applies damped Newton shifts to the feature positions, keeping features in order and
-    /// stopping zone edges that would grow across a jump in EIκ. Returns false if nothing
-    /// could move.
-    fn move_features(
-        &mut self,
-        problem: &ShapeProblem,
-        tol: &Tolerances,
-        structure: &mut Structure,
-        shifts: &[f64],
-        damp: f64,
-    ) -> bool {
-        let l = problem.length;
-        let mut moved = false;
-        for (u, &d) in self.newton.unknowns.iter().zip(shifts) {
-            let shift = d * damp;
-            if !shift.is_finite() || shift == 0.0 {
-                continue;
-            }
-            let f = &mut structure.features[u.feature];
-            match (f, u.which) {
-                (Feature::Point { s, .. }, Which::Point) => {
-                    *s = (*s + shift).clamp(tol.min_gap, l - tol.min_gap);
-                    moved = true;
-                }
-                (Feature::Zone { start, end }, Which::Start) => {
-                    // max-then-min, not clamp: a zone shorter than the bound must not panic.
-                    let mut to = (*start + shift).min(*end - 0.25 * tol.merge_gap).max(0.0);
-                    if shift < 0.0 {
-                        if let Some(&j) = self.jumps.iter().rev().find(|&&j| j < *start - tol.min_gap && j >= to) {
-                            to = j; // cannot grow across a jump
-                        }
-                    }
-                    moved |= (to - *start).abs() > 0.0;
-                    *start = to;
-                }
-                (Feature::Zone { start, end }, Which::End) => {
-                    let mut to = (*end + shift).max(*start + 0.25 * tol.merge_gap).min(l);
-                    if shift > 0.0 {
-                        if let Some(&j) = self.jumps.iter().find(|&&j| j > *end + tol.min_gap && j <= to) {
-                            to = j;
-                        }
-                    }
-                    moved |= (to - *end).abs() > 0.0;
-                    *end = to;
-                }
-                _ => {}
-            }
-        }
-        structure.normalize(tol.merge_gap);
-        moved
     }
 }

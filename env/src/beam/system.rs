@@ -57,6 +57,9 @@ pub struct System {
     polys: Vec<Quartic>,
     /// Number of factorisations since creation (a cost counter).
     pub factorizations: u64,
+    /// True when the held assembly used the pinned model (it is then independent of the
+    /// contact states).
+    pinned_assembly: bool,
 }
 
 /// Relative pivot threshold below which the system counts as singular.
@@ -71,10 +74,16 @@ impl System {
         self.rhs.clear();
         self.rhs.resize(n, 0.0);
         self.elements.clear();
+        // Element middles increase along the beam: walk the cells instead of searching.
+        let last_cell = problem.cells.len() - 1;
+        let mut cell = 0;
         for e in 0..nn - 1 {
             let (a, b) = (&nodes[e], &nodes[e + 1]);
             let h = b.s - a.s;
-            let cell = problem.cell_at(0.5 * (a.s + b.s));
+            let mid = 0.5 * (a.s + b.s);
+            while cell < last_cell && problem.cells[cell].end <= mid {
+                cell += 1;
+            }
             let c = &problem.cells[cell];
             // Only the ground can carry a flat zone: a beam pressed flat against a roof would
             // need the roof to pull on it to hold its weight.
@@ -101,6 +110,31 @@ impl System {
         }
         self.original.clone_from(&self.matrix);
         self.rhs_original.clone_from(&self.rhs);
+        self.pinned_assembly = model == ContactModel::Pinned;
+        self.constrain_and_solve(nodes, model)
+    }
+
+    /// [`System::solve`] after a change of contact states only: the same problem and node
+    /// positions as the last solve. With the pinned model the assembly does not depend on
+    /// the contacts and is reused; otherwise this is a full solve.
+    pub fn solve_contacts(
+        &mut self,
+        problem: &ShapeProblem,
+        nodes: &[Node],
+        model: ContactModel,
+    ) -> Result<(), SingularPivot> {
+        if !(model == ContactModel::Pinned && self.pinned_assembly && self.original.len() == 2 * nodes.len()) {
+            return self.solve(problem, nodes, model);
+        }
+        self.matrix.clone_from(&self.original);
+        self.rhs.clone_from(&self.rhs_original);
+        self.constrain_and_solve(nodes, model)
+    }
+
+    /// Prescribes the supported and touching unknowns of the assembled system, factors and
+    /// solves it.
+    fn constrain_and_solve(&mut self, nodes: &[Node], model: ContactModel) -> Result<(), SingularPivot> {
+        let n = 2 * nodes.len();
         self.fixed.clear();
         self.fixed.resize(n, false);
         for (i, node) in nodes.iter().enumerate() {
@@ -171,6 +205,18 @@ impl System {
     /// `b` must be zero on prescribed unknowns.
     pub fn solve_again(&self, b: &mut [f64]) {
         self.matrix.solve(b);
+    }
+
+    /// Forward substitution `b ← L⁻¹ b` with the current factorisation, for `b` zero before
+    /// `first` and on prescribed unknowns (see [`System::inverse_form`]).
+    pub fn project(&self, b: &mut [f64], first: usize) {
+        self.matrix.forward_from(b, first);
+    }
+
+    /// `aᵀ K_reduced⁻¹ c` from the projections `y = L⁻¹ a`, `z = L⁻¹ c` of
+    /// [`System::project`], both zero before `first`.
+    pub fn inverse_form(&self, y: &[f64], z: &[f64], first: usize) -> f64 {
+        self.matrix.weighted_dot(y, z, first)
     }
 
     /// Entry `(i, j)` of the assembled stiffness before any unknown was prescribed.
