@@ -1,0 +1,808 @@
+//! The solve: from a flat start, penalty phases with stiffening springs find the contact
+//! zones; then a primal–dual active-set Newton iteration makes contact exact, at nodes and
+//! at tangent points between them.
+
+use super::element::vertex;
+use super::mesh::Mesh;
+use super::shape::{self, ElasticaShape, NodeStatus};
+use super::system::{newton_step, node_reaction, GroundAt, NodeAngle, NodeRow, State, Step, Workspace};
+use super::ElasticaOptions;
+use crate::beam::{ObstacleProfile, ShapeProblem, ShapeSolver, Side, SolverOptions};
+use crate::error::{Error, Result};
+
+/// Contact state of a node during the iteration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Node {
+    /// Above the ground.
+    Free,
+    /// On the ground: height held.
+    Hard,
+    /// Touching the ground at the lowest point of its arc (between the neighbouring
+    /// segment midpoints), reaction `state.vertex[j]`.
+    Vertex,
+    /// On a penalty spring (penalty phases only).
+    Spring,
+    /// Held by a bilateral support.
+    Support,
+}
+
+/// Largest segment-angle change of one Newton step (rad); longer steps are scaled down.
+const MAX_ANGLE_STEP: f64 = 0.5;
+
+/// A tangent-point contact needs the arc to curve up by more than this (1/m); flatter
+/// contacts (lift-off at the edge of a flat zone) stay on their node, which then dips
+/// below the ground by less than `ĥ² c / 8` between nodes — nanometres.
+const MIN_CURVATURE: f64 = 1e-3;
+
+/// A tangent point is handed to the neighbouring node once it lies this far beyond the
+/// half-way point between the two (a fraction of the segment): hysteresis against
+/// ping-pong between two nearly equal arcs.
+const HANDOVER: f64 = 0.05;
+
+/// Contact sets remembered to detect a cycle of the active-set iteration.
+const CYCLE_MEMORY: usize = 12;
+
+/// A cycle is looked for only once the Newton step is this small (relative): the shape has
+/// settled and only the contact set keeps changing.
+const CYCLE_STEP: f64 = 1e-3;
+
+/// Newton iterations a warm start may take before the solve restarts from the
+/// small-slope solution (a far-away warm start can wander off to another equilibrium).
+const WARM_BUDGET: usize = 25;
+
+/// Newton iterations the small-slope start may take before the flat start takes over.
+const SMALL_SLOPE_BUDGET: usize = 40;
+
+/// Foundation lengths `(EI/k)^¼` of the penalty phases, as fractions of the rod length;
+/// the last is replaced by three segments when that is longer.
+const PENALTY_STAGES: [f64; 3] = [0.1, 0.03, 0.006];
+
+struct Solve<'a> {
+    mesh: &'a Mesh,
+    ground: Option<&'a ObstacleProfile>,
+    gauge: Option<f64>,
+    opts: &'a ElasticaOptions,
+    state: State,
+    nodes: Vec<Node>,
+    angles: Vec<NodeAngle>,
+    at: GroundAt,
+    x: Vec<f64>,
+    gap_tol: f64,
+    trace: bool,
+    /// How many nodes an edge of a contact zone may release at once (doubles while zones
+    /// keep shrinking, resets when a release overshoots).
+    boost: usize,
+    /// Newton iterations done.
+    iterations: usize,
+}
+
+/// Where a solve without a warm start begins.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ColdStart {
+    /// From the small-slope solution of [`crate::beam::ShapeSolver`] (contact zones within
+    /// a node or two of the exact ones); falls back to `Penalty` if that solve fails.
+    SmallSlope,
+    /// Flat on the ground, penalty phases first (the fallback of every solve; asked for
+    /// directly only by the tests that compare the two starts).
+    #[cfg_attr(not(test), allow(dead_code))]
+    Penalty,
+}
+
+/// One way of starting the iteration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Start {
+    Warm,
+    SmallSlope,
+    Flat,
+}
+
+pub(crate) fn solve(
+    problem: &ShapeProblem,
+    mesh: &Mesh,
+    gauge: bool,
+    opts: &ElasticaOptions,
+    warm: Option<&ElasticaShape>,
+    cold: ColdStart,
+) -> Result<ElasticaShape> {
+    let ground = problem.ground.as_ref();
+    let n = mesh.nodes();
+    let length = mesh.s[n - 1];
+    let mut angles = vec![NodeAngle::Free; n];
+    for sp in &mesh.supports {
+        if let Some(a) = sp.angle {
+            angles[sp.node] = NodeAngle::Clamped(a);
+        }
+    }
+    // A shape lying flat on the ground carries no information about where the new one lifts
+    // off (every contact would have to be released one by one): the small-slope start is the
+    // better guess then.
+    let warm = warm.filter(|w| {
+        w.s.len() >= 2
+            && (w.length - length).abs() <= 1e-12 * length
+            && !(ground.is_some() && w.status.iter().all(|st| *st == NodeStatus::Contact))
+    });
+    let mut plan = Vec::with_capacity(3);
+    if warm.is_some() {
+        plan.push(Start::Warm);
+    }
+    if ground.is_some() && cold == ColdStart::SmallSlope {
+        plan.push(Start::SmallSlope);
+    }
+    plan.push(Start::Flat);
+    // A start that fails (a singular first step, no convergence) hands over to the next,
+    // more robust one; the iterations of every attempt are counted.
+    let mut spent = 0;
+    let mut failure = None;
+    for start in plan {
+        let mut sv = Solve {
+            mesh,
+            ground,
+            // The back end's tangent horizontal: the first midpoint is κ h/2 further round.
+            gauge: gauge.then(|| 0.5 * mesh.elements[0].curvature * mesh.elements[0].h),
+            opts,
+            state: State::default(),
+            nodes: vec![Node::Free; n],
+            angles: angles.clone(),
+            at: GroundAt { height: vec![0.0; n], angle: vec![0.0; n] },
+            x: vec![0.0; n],
+            gap_tol: 1e-11 * length,
+            trace: std::env::var_os("INCHWORM_ELASTICA_TRACE").is_some(),
+            boost: 1,
+            iterations: 0,
+        };
+        let ready = match start {
+            Start::Warm => {
+                sv.start_warm(warm.unwrap());
+                sv.warm_contacts_plausible(problem)
+            }
+            Start::SmallSlope => {
+                sv.start_flat();
+                sv.start_small_slope(problem)
+            }
+            Start::Flat => {
+                sv.start_flat();
+                true
+            }
+        };
+        if !ready {
+            continue;
+        }
+        let remaining = opts.max_iterations.saturating_sub(spent);
+        if remaining == 0 {
+            break;
+        }
+        let budget = match start {
+            Start::Warm => remaining.min(WARM_BUDGET),
+            Start::SmallSlope => remaining.min(SMALL_SLOPE_BUDGET),
+            Start::Flat => remaining,
+        };
+        let result = sv.run(start == Start::Flat && ground.is_some(), budget);
+        spent += sv.iterations;
+        let result = result.and_then(|()| match sv.instability() {
+            Some(why) => Err(Error::NonConvergence(format!("elastica converged to an unstable equilibrium: {why}"))),
+            None => Ok(()),
+        });
+        match result {
+            Ok(()) => {
+                let status: Vec<NodeStatus> = sv
+                    .nodes
+                    .iter()
+                    .map(|v| match v {
+                        Node::Hard | Node::Spring => NodeStatus::Contact,
+                        Node::Vertex => NodeStatus::Vertex,
+                        Node::Support => NodeStatus::Support,
+                        Node::Free => NodeStatus::Free,
+                    })
+                    .collect();
+                let warm_used = start == Start::Warm;
+                return Ok(shape::assemble(mesh, sv.state, status, &sv.angles, &sv.at, sv.x, spent, warm_used));
+            }
+            Err(e) => {
+                if sv.trace {
+                    eprintln!("elastica start {start:?} failed after {} iterations: {e}", sv.iterations);
+                }
+                failure = Some(e)
+            }
+        }
+    }
+    Err(failure.unwrap_or_else(|| Error::NonConvergence("elastica: no start available".into())))
+}
+
+impl Solve<'_> {
+    /// Horizontal positions from the current angles, and the ground under them.
+    fn horizontal(&mut self) {
+        let m = self.mesh;
+        self.x[0] = 0.0;
+        for e in 0..m.elements.len() {
+            self.x[e + 1] = self.x[e] + m.elements[e].h * self.state.theta[e].cos();
+        }
+        if let Some(g) = self.ground {
+            for j in 0..m.nodes() {
+                let (h, slope) = g.eval(if g.is_flat() { 0.0 } else { self.x[j] });
+                self.at.height[j] = h;
+                self.at.angle[j] = slope.atan();
+            }
+        }
+    }
+
+    /// Starts from a previous solution: its iterate and contact state as they are on the
+    /// same mesh; interpolated, with its contacts put on the nearest nodes, on another.
+    fn start_warm(&mut self, w: &ElasticaShape) {
+        let m = self.mesh;
+        let (n, ne) = (m.nodes(), m.elements.len());
+        for sp in &m.supports {
+            self.nodes[sp.node] = Node::Support;
+        }
+        let same = m.same_nodes(&w.s);
+        if same {
+            self.state = w.state.clone();
+        } else {
+            // Segment angles at the new midpoints, heights at the new nodes.
+            self.state.theta = (0..ne).map(|e| w.angle(0.5 * (m.s[e] + m.s[e + 1]))).collect();
+            self.state.y = m.s.iter().map(|&s| w.height(s)).collect();
+            self.state.shear = (0..ne).map(|e| w.shear_at(0.5 * (m.s[e] + m.s[e + 1]))).collect();
+            self.state.vertex = vec![None; n];
+        }
+        self.horizontal();
+        if self.ground.is_none() {
+            self.state.vertex.iter_mut().for_each(|v| *v = None);
+            return;
+        }
+        if same {
+            for j in 0..n {
+                if self.nodes[j] == Node::Support {
+                    self.state.vertex[j] = None;
+                    continue;
+                }
+                self.nodes[j] = match w.status[j] {
+                    NodeStatus::Contact => Node::Hard,
+                    NodeStatus::Vertex if self.state.vertex[j].is_some() => Node::Vertex,
+                    _ => Node::Free,
+                };
+                if self.nodes[j] != Node::Vertex {
+                    self.state.vertex[j] = None;
+                }
+            }
+        } else {
+            let force_at =
+                |s: f64| w.reactions.iter().filter(|r| r.ground && (r.s - s).abs() < 1e-12).map(|r| r.force).sum();
+            let seeds: Vec<(f64, f64, f64)> = w.contacts.iter().map(|&(a, b)| (a, b, force_at(a))).collect();
+            self.seed_contacts(&seeds);
+        }
+    }
+
+    /// Whether the warm start's contact set is close to the small-slope one (they differ on
+    /// at most a few nodes). When it is not, the small-slope start is the better one: a
+    /// contact zone that must shrink a lot is released only a few nodes per iteration, and a
+    /// zone that must become a tangent point is degenerate on a flat warm iterate, while the
+    /// small-slope zones are within a node or two of the exact ones.
+    fn warm_contacts_plausible(&mut self, problem: &ShapeProblem) -> bool {
+        if self.ground.is_none() {
+            return true;
+        }
+        let Ok(mut solver) = ShapeSolver::new(SolverOptions::default()) else { return true };
+        let Ok(shape) = solver.solve(problem) else { return true };
+        let seeds: Vec<(f64, f64, f64)> =
+            shape.contacts().iter().filter(|c| c.side == Side::Ground).map(|c| (c.start, c.end, c.force)).collect();
+        let (warm_nodes, warm_vertex) = (self.nodes.clone(), self.state.vertex.clone());
+        for node in self.nodes.iter_mut().filter(|n| **n != Node::Support) {
+            *node = Node::Free;
+        }
+        self.seed_contacts(&seeds);
+        let held = |n: &Node| matches!(n, Node::Hard | Node::Vertex);
+        let differ = warm_nodes.iter().zip(&self.nodes).filter(|(a, b)| held(a) != held(b)).count();
+        self.nodes = warm_nodes;
+        self.state.vertex = warm_vertex;
+        differ <= 4
+    }
+
+    /// Contacts `(start, end, force)` onto the mesh: zones as held nodes, points as
+    /// tangent-point contacts on the nearest interior node.
+    fn seed_contacts(&mut self, contacts: &[(f64, f64, f64)]) {
+        let m = self.mesh;
+        let n = m.nodes();
+        let tol = 1e-9 * m.s[n - 1];
+        for &(start, end, force) in contacts {
+            let first = m.s.partition_point(|&s| s < start - tol);
+            let last = m.s.partition_point(|&s| s <= end + tol);
+            if last > first + 1 {
+                for j in first..last {
+                    if self.nodes[j] != Node::Support {
+                        self.nodes[j] = Node::Hard;
+                    }
+                }
+            } else {
+                let j = m.nearest(0.5 * (start + end));
+                if self.nodes[j] != Node::Support {
+                    let inner = j > 0 && j + 1 < n;
+                    self.nodes[j] = if inner { Node::Vertex } else { Node::Hard };
+                    self.state.vertex[j] = if inner { Some(force.max(0.0)) } else { None };
+                }
+            }
+        }
+    }
+
+    /// The flat start: straight on the ground (or, with no ground, the stress-free shape
+    /// of the unloaded rod), every node on a penalty spring.
+    fn start_flat(&mut self) {
+        let m = self.mesh;
+        let (n, ne) = (m.nodes(), m.elements.len());
+        for sp in &m.supports {
+            self.nodes[sp.node] = Node::Support;
+        }
+        self.state = State { theta: vec![0.0; ne], y: vec![0.0; n], shear: vec![0.0; ne], vertex: vec![None; n] };
+        if let Some(t0) = self.gauge {
+            let mut t = t0;
+            for e in 0..ne {
+                if e > 0 {
+                    let nd = &m.dual[e];
+                    t += nd.moment / nd.stiffness * nd.length;
+                }
+                self.state.theta[e] = t;
+                self.state.y[e + 1] = self.state.y[e] + m.elements[e].h * t.sin();
+            }
+        }
+        self.horizontal();
+        if self.ground.is_some() {
+            for j in 0..n {
+                self.state.y[j] = self.at.height[j];
+                if self.nodes[j] != Node::Support {
+                    self.nodes[j] = Node::Spring;
+                }
+            }
+        }
+        for sp in &m.supports {
+            self.state.y[sp.node] = sp.height;
+        }
+    }
+
+    /// Starts from the small-slope solution: heights, `θ = asin w'`, and its contacts
+    /// (zones as held nodes, points as tangent-point contacts on the nearest node). Returns
+    /// false, leaving the flat start in place, if the small-slope solve fails.
+    fn start_small_slope(&mut self, problem: &ShapeProblem) -> bool {
+        let m = self.mesh;
+        let (n, ne) = (m.nodes(), m.elements.len());
+        let Ok(mut solver) = ShapeSolver::new(SolverOptions::default()) else { return false };
+        let Ok(shape) = solver.solve(problem) else { return false };
+        for e in 0..ne {
+            let slope = shape.slope(0.5 * (m.s[e] + m.s[e + 1]));
+            if !slope.is_finite() {
+                return false;
+            }
+            self.state.theta[e] = slope.clamp(-1.0, 1.0).asin();
+        }
+        for j in 0..n {
+            if self.nodes[j] != Node::Support {
+                self.state.y[j] = shape.height(m.s[j]);
+                self.nodes[j] = Node::Free;
+            }
+        }
+        let seeds: Vec<(f64, f64, f64)> =
+            shape.contacts().iter().filter(|c| c.side == Side::Ground).map(|c| (c.start, c.end, c.force)).collect();
+        self.seed_contacts(&seeds);
+        self.horizontal();
+        true
+    }
+
+    fn rows(&self, rows: &mut Vec<NodeRow>, stiffness: f64) {
+        let m = self.mesh;
+        rows.clear();
+        for j in 0..m.nodes() {
+            rows.push(match self.nodes[j] {
+                Node::Free | Node::Vertex => NodeRow::Free,
+                Node::Hard => NodeRow::Held(self.at.height[j]),
+                Node::Spring => {
+                    let hl = if j > 0 { m.elements[j - 1].h } else { 0.0 };
+                    let hr = if j < m.elements.len() { m.elements[j].h } else { 0.0 };
+                    NodeRow::Spring { k: stiffness * 0.5 * (hl + hr), ground: self.at.height[j] }
+                }
+                Node::Support => NodeRow::Free,
+            });
+        }
+        for sp in &m.supports {
+            rows[sp.node] = NodeRow::Held(sp.height);
+        }
+        if self.gauge.is_some() {
+            rows[0] = NodeRow::Held(0.0);
+        }
+    }
+
+    /// Newton iterations until the contact state is settled and the step is below the
+    /// tolerance.
+    fn run(&mut self, penalty: bool, budget: usize) -> Result<()> {
+        let m = self.mesh;
+        let length = m.s[m.nodes() - 1];
+        let ei_max = m.elements.iter().fold(0.0f64, |a, e| a.max(e.stiffness));
+        let h_max = m.elements.iter().fold(0.0f64, |a, e| a.max(e.h));
+        let stages: Vec<f64> = if !penalty {
+            vec![]
+        } else {
+            PENALTY_STAGES.iter().map(|f| ei_max / (f * length).max(3.0 * h_max).powi(4)).collect()
+        };
+        let mut stage = 0;
+        let mut rows = Vec::new();
+        let mut ws = Workspace::default();
+        let mut step = Step::default();
+        let mut last = f64::INFINITY;
+        let mut prev: Option<f64> = None;
+        let mut history: Vec<Vec<Node>> = Vec::new();
+        let mut frozen = false;
+        for it in 1..=budget {
+            self.iterations = it;
+            let penalty = stages.get(stage).copied();
+            self.rows(&mut rows, penalty.unwrap_or(0.0));
+            newton_step(m, &self.state, &rows, &self.angles, self.gauge, &self.at, &mut ws, &mut step).map_err(
+                |e| {
+                    Error::NoEquilibrium(format!(
+                        "elastica Newton matrix singular at unknown {} (iteration {it}): a rigid motion is held by \
+                     nothing (a single pin, no contact), or the contact set is degenerate",
+                        e.0
+                    ))
+                },
+            )?;
+            let dmax = step.theta.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let alpha = if dmax > MAX_ANGLE_STEP { MAX_ANGLE_STEP / dmax } else { 1.0 };
+            let st = &mut self.state;
+            for e in 0..st.theta.len() {
+                st.theta[e] += alpha * step.theta[e];
+                st.shear[e] += alpha * step.shear[e];
+            }
+            for j in 0..st.y.len() {
+                st.y[j] += alpha * step.y[j];
+                if let Some(mu) = st.vertex[j].as_mut() {
+                    *mu += alpha * step.vertex[j];
+                }
+            }
+            let finite = st.theta.iter().chain(&st.y).chain(&st.shear).all(|v| v.is_finite());
+            if !finite {
+                return Err(Error::NonConvergence(format!("elastica iterate not finite at iteration {it}")));
+            }
+            let ymax = step.y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            last = alpha * dmax.max(ymax / length);
+            self.horizontal();
+            let changed = if penalty.is_some() {
+                self.update_springs()
+            } else if frozen {
+                false
+            } else {
+                let changed = self.update_contacts();
+                if changed && last <= CYCLE_STEP {
+                    frozen = self.break_cycle(&mut history);
+                }
+                changed
+            };
+            if self.trace {
+                self.print_trace(it, penalty, alpha, last, changed);
+            }
+            if penalty.is_some() {
+                if !changed && last <= 1e-6 {
+                    stage += 1;
+                    if stage == stages.len() {
+                        for v in self.nodes.iter_mut() {
+                            if *v == Node::Spring {
+                                *v = Node::Hard;
+                            }
+                        }
+                        self.update_contacts();
+                    }
+                }
+            } else if !changed && alpha == 1.0 {
+                // Converged when the step is below the tolerance, or when it is small and
+                // Newton's quadratic rate predicts the next one is: δ_{k+1} ≈ δ_k³ / δ_{k−1}².
+                let small = last <= 1e3 * self.opts.tolerance;
+                let predicted = prev.filter(|&p| small && last < 1e-2 * p).map(|p| last * (last / p).powi(2));
+                if last <= self.opts.tolerance || predicted.is_some_and(|p| p <= self.opts.tolerance) {
+                    return Ok(());
+                }
+                prev = Some(last);
+                continue;
+            }
+            prev = None;
+        }
+        Err(Error::NonConvergence(format!(
+            "elastica: no convergence in {budget} iterations (last step {last:.3e}, tolerance {:.1e})",
+            self.opts.tolerance
+        )))
+    }
+
+    /// Detects a cycle of the active-set iteration (a contact set seen in the last few
+    /// iterations comes back) and breaks it: a contact zone shorter than an element has no
+    /// exact representation on the mesh, and the iteration then circles between a two-node
+    /// zone, a one-node zone and a tangent point. The member of the cycle with the most
+    /// contact nodes is kept (no penetration; its pulls are tiny, the zone being that short)
+    /// and the contact set is frozen. Returns whether it froze.
+    fn break_cycle(&mut self, history: &mut Vec<Vec<Node>>) -> bool {
+        history.push(self.nodes.clone());
+        if history.len() > CYCLE_MEMORY {
+            history.remove(0);
+        }
+        // A set seen three times is a cycle (twice can be a detour the iteration recovers from).
+        let seen: Vec<usize> = (0..history.len()).filter(|&k| history[k] == self.nodes).collect();
+        if seen.len() < 3 {
+            return false;
+        }
+        let first = seen[seen.len() - 2];
+        let count = |nodes: &[Node]| nodes.iter().filter(|v| matches!(v, Node::Hard | Node::Vertex)).count();
+        let best = history[first..].iter().max_by_key(|h| count(h)).cloned().unwrap_or_else(|| self.nodes.clone());
+        for (j, v) in best.iter().enumerate() {
+            self.state.vertex[j] = match v {
+                Node::Vertex => Some(self.state.vertex[j].unwrap_or(0.0)),
+                _ => None,
+            };
+        }
+        self.nodes = best;
+        if self.trace {
+            eprintln!("elastica: active-set cycle of {} states, contact set frozen", history.len() - 1 - first);
+        }
+        true
+    }
+
+    fn print_trace(&self, it: usize, penalty: Option<f64>, alpha: f64, last: f64, changed: bool) {
+        let runs = |want: &dyn Fn(Node) -> bool| {
+            let mut out: Vec<(usize, usize)> = Vec::new();
+            for (j, v) in self.nodes.iter().enumerate() {
+                if want(*v) {
+                    match out.last_mut() {
+                        Some(r) if r.1 + 1 == j => r.1 = j,
+                        _ => out.push((j, j)),
+                    }
+                }
+            }
+            out
+        };
+        eprintln!(
+            "elastica it {it} penalty {penalty:?} alpha {alpha:.3} step {last:.3e} changed {changed} held {:?} vertex {:?}",
+            runs(&|v| matches!(v, Node::Hard | Node::Spring)),
+            runs(&|v| v == Node::Vertex)
+        );
+    }
+
+    /// Penalty phase: springs on the penetrating nodes. Returns true if the set changed.
+    fn update_springs(&mut self) -> bool {
+        let mut changed = false;
+        let mut any = false;
+        for j in 0..self.nodes.len() {
+            if self.nodes[j] == Node::Support {
+                any = true;
+                continue;
+            }
+            let want = self.state.y[j] - self.at.height[j] < 0.0;
+            if want != (self.nodes[j] == Node::Spring) {
+                changed = true;
+                self.nodes[j] = if want { Node::Spring } else { Node::Free };
+            }
+            any |= want;
+        }
+        if !any {
+            let j = self.lowest_node();
+            self.nodes[j] = Node::Spring;
+            changed = true;
+        }
+        changed
+    }
+
+    fn lowest_node(&self) -> usize {
+        let gap = |j: usize| self.state.y[j] - self.at.height[j];
+        (0..self.nodes.len())
+            .filter(|&j| self.nodes[j] != Node::Support)
+            .min_by(|&a, &b| gap(a).total_cmp(&gap(b)))
+            .unwrap_or(0)
+    }
+
+    /// A converged equilibrium the rod would roll off: resting on a single contact with its
+    /// centre of mass above the centre of curvature there (a rigid rolling mode lowers the
+    /// energy), e.g. balanced on one tip. `None` when it holds, or when supports or the
+    /// gauge orient the rod. A necessary condition of stability, not a full second-order
+    /// test (flexible modes are not examined).
+    fn instability(&self) -> Option<String> {
+        let m = self.mesh;
+        let n = m.nodes();
+        if self.ground.is_none() || !m.supports.is_empty() {
+            return None;
+        }
+        let on = |j: usize| matches!(self.nodes[j], Node::Hard | Node::Vertex);
+        let groups = (0..n).filter(|&j| on(j) && (j == 0 || !on(j - 1))).count();
+        if groups != 1 {
+            return None;
+        }
+        let j = (0..n).find(|&j| on(j)).unwrap();
+        if j + 1 < n && on(j + 1) {
+            return None; // a flat zone
+        }
+        let (mut w, mut wy) = (0.0, 0.0);
+        for i in 0..n {
+            let f = m.nodal_weight(i) + m.force[i];
+            w += f;
+            wy += f * self.state.y[i];
+        }
+        if !(w > 0.0) {
+            return None;
+        }
+        let height = wy / w - self.at.height[j];
+        let curvature = if j == 0 || j + 1 == n {
+            f64::INFINITY // a tip: a corner
+        } else {
+            let nd = &m.dual[j];
+            let th = [self.state.theta[j - 1], self.state.theta[j]];
+            let (kl, kr) = super::element::side_curvatures(nd, th);
+            let alpha = super::element::tangent(nd, th).v - self.at.angle[j];
+            if alpha > 0.0 {
+                kl.v
+            } else {
+                kr.v
+            }
+        };
+        (height * curvature > 1.0 + 1e-9).then(|| {
+            format!(
+                "resting on one point (s = {:.4} m) with the centre of mass {:.3e} m above it, beyond the radius of \
+                 curvature there",
+                m.s[j], height
+            )
+        })
+    }
+
+    /// Discrete curvature at interior node `j` (1/m).
+    fn curvature(&self, j: usize) -> f64 {
+        (self.state.theta[j] - self.state.theta[j - 1]) / self.mesh.dual[j].length
+    }
+
+    /// The arc vertex of interior node `j`: `(offset δ from the node, gap at the vertex)`.
+    fn vertex_of(&self, j: usize) -> Option<(f64, f64)> {
+        let m = self.mesh;
+        if j == 0 || j + 1 >= m.nodes() || self.nodes[j] == Node::Support {
+            return None;
+        }
+        let nd = &m.dual[j];
+        let th = [self.state.theta[j - 1], self.state.theta[j]];
+        vertex(nd, th, self.at.angle[j], MIN_CURVATURE).map(|(d, g)| (d, self.state.y[j] - self.at.height[j] + g.v))
+    }
+
+    /// Exact phase: primal–dual active-set update. Returns true if anything changed.
+    fn update_contacts(&mut self) -> bool {
+        if self.ground.is_none() {
+            return false;
+        }
+        let m = self.mesh;
+        let n = m.nodes();
+        let before = self.nodes.clone();
+        let contact = |v: Node| matches!(v, Node::Hard | Node::Vertex);
+        // Release what pulls on the ground; catch nodes below it. A zone edge that pulls
+        // releases `boost` nodes: edges of beam contact zones otherwise retreat by one node
+        // per iteration (inside a zone every node carries just its weight).
+        let pulling: Vec<bool> =
+            (0..n).map(|j| self.nodes[j] == Node::Hard && node_reaction(m, &self.state, j) < 0.0).collect();
+        let mut released = false;
+        let mut caught = false;
+        for j in 0..n {
+            match before[j] {
+                Node::Hard => {
+                    if pulling[j] {
+                        released = true;
+                        self.nodes[j] = Node::Free;
+                        let right_edge =
+                            j > 0 && before[j - 1] == Node::Hard && !(j + 1 < n && before[j + 1] == Node::Hard);
+                        let left_edge =
+                            j + 1 < n && before[j + 1] == Node::Hard && !(j > 0 && before[j - 1] == Node::Hard);
+                        for k in 1..self.boost {
+                            let i = if right_edge {
+                                j.checked_sub(k)
+                            } else if left_edge {
+                                Some(j + k).filter(|&i| i < n)
+                            } else {
+                                None
+                            };
+                            // Keep the last node of the run.
+                            let more = |i: usize| {
+                                let next = if right_edge { i.checked_sub(1) } else { Some(i + 1).filter(|&x| x < n) };
+                                next.is_some_and(|x| before[x] == Node::Hard)
+                            };
+                            match i {
+                                Some(i) if before[i] == Node::Hard && more(i) => self.nodes[i] = Node::Free,
+                                _ => break,
+                            }
+                        }
+                    }
+                }
+                Node::Vertex => {
+                    if self.state.vertex[j].unwrap_or(0.0) < 0.0 {
+                        self.nodes[j] = Node::Free;
+                        self.state.vertex[j] = None;
+                    }
+                }
+                Node::Free | Node::Spring => {
+                    let below = self.state.y[j] - self.at.height[j] < -self.gap_tol;
+                    if below {
+                        self.nodes[j] = Node::Hard;
+                        caught |= before[j] == Node::Free;
+                    } else if self.nodes[j] == Node::Spring {
+                        self.nodes[j] = Node::Free;
+                    }
+                }
+                Node::Support => {}
+            }
+        }
+        self.boost = if caught {
+            1
+        } else if released {
+            (2 * self.boost).min(n)
+        } else {
+            self.boost
+        };
+        // Two neighbouring contact nodes on a rod that curves up at both are a tangent point
+        // between them, not a flat zone: keep the one carrying more.
+        let mut j = 1;
+        while j + 2 < n {
+            let pair = self.nodes[j] == Node::Hard && self.nodes[j + 1] == Node::Hard;
+            let alone = !contact(self.nodes[j - 1]) && (j + 2 >= n || !contact(self.nodes[j + 2]));
+            if pair && alone && self.curvature(j) > MIN_CURVATURE && self.curvature(j + 1) > MIN_CURVATURE {
+                let (a, b) = (node_reaction(m, &self.state, j), node_reaction(m, &self.state, j + 1));
+                let (keep, drop) = if a >= b { (j, j + 1) } else { (j + 1, j) };
+                self.nodes[drop] = Node::Free;
+                self.nodes[keep] = Node::Vertex;
+                self.state.vertex[keep] = Some((a + b).max(0.0));
+                j += 2;
+            } else {
+                j += 1;
+            }
+        }
+        // Tangent points: an isolated contact rests on the lowest point of its arc; a
+        // tangent point that moved past the half-way point goes to the neighbour.
+        for j in 0..n {
+            let isolated =
+                |nodes: &[Node], j: usize| (j == 0 || !contact(nodes[j - 1])) && (j + 1 >= n || !contact(nodes[j + 1]));
+            match self.nodes[j] {
+                Node::Hard if isolated(&self.nodes, j) && self.vertex_of(j).is_some() => {
+                    let lambda = node_reaction(m, &self.state, j).max(0.0);
+                    self.nodes[j] = Node::Vertex;
+                    self.state.vertex[j] = Some(lambda);
+                }
+                Node::Vertex => match self.vertex_of(j) {
+                    Some((d, _)) if isolated(&self.nodes, j) => {
+                        let (hl, hr) = (m.elements[j - 1].h, m.elements[j].h);
+                        let to = if d > (0.5 + HANDOVER) * hr {
+                            Some(j + 1)
+                        } else if d < -(0.5 + HANDOVER) * hl {
+                            Some(j - 1)
+                        } else {
+                            None
+                        };
+                        if let Some(k) = to {
+                            let mu = self.state.vertex[j].take();
+                            self.nodes[j] = Node::Free;
+                            if self.nodes[k] != Node::Support {
+                                let ok = k > 0 && k + 1 < n;
+                                self.nodes[k] = if ok { Node::Vertex } else { Node::Hard };
+                                self.state.vertex[k] = if ok { mu } else { None };
+                            }
+                        }
+                    }
+                    _ => {
+                        self.nodes[j] = Node::Hard;
+                        self.state.vertex[j] = None;
+                    }
+                },
+                Node::Free => {
+                    if let Some((d, gap)) = self.vertex_of(j) {
+                        let (hl, hr) = (m.elements[j - 1].h, m.elements[j].h);
+                        if gap < -self.gap_tol && d <= 0.5 * hr && d >= -0.5 * hl && isolated(&self.nodes, j) {
+                            self.nodes[j] = Node::Vertex;
+                            self.state.vertex[j] = Some(0.0);
+                        }
+                    }
+                }
+                _ => {}
+            }
+        }
+        for j in 0..n {
+            if self.nodes[j] != Node::Vertex {
+                self.state.vertex[j] = None;
+            }
+        }
+        let held = self.nodes.iter().any(|v| matches!(v, Node::Hard | Node::Vertex | Node::Support));
+        if !held {
+            let j = self.lowest_node();
+            self.nodes[j] = Node::Hard;
+        }
+        self.nodes != before
+    }
+}
