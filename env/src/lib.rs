@@ -19,6 +19,9 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod beam;
+pub mod diagnose;
+pub mod effects;
+pub mod elastica;
 pub mod env;
 pub mod error;
 pub mod math;

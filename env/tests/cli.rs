@@ -117,3 +117,45 @@ fn every_subcommand_has_help() {
         assert!(ok && out.contains("--voltages"), "{out}");
     }
 }
+
+#[test]
+fn synth_then_diagnose_names_the_effect_in_json_and_html() {
+    let dir = std::env::temp_dir().join(format!("inchworm-cli-diag-{}", std::process::id()));
+    let d = dir.to_str().unwrap();
+    let (ok, out, err) = inchworm(&["synth", "--effect", "precurvature:kappa0_per_m=0.3", "--shots", "30", "--out", d]);
+    assert!(ok, "{err}");
+    assert!(out.contains("train.csv"), "{out}");
+    let json = dir.join("d.json");
+    let report = dir.join("report");
+    let (ok, out, err) = inchworm(&[
+        "diagnose",
+        dir.join("train.csv").to_str().unwrap(),
+        "--test",
+        dir.join("test.csv").to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    assert!(out.contains("selected      precurvature"), "{out}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    for key in ["noise_floor_mm2", "base", "ranking", "selected", "after", "unexplained_structure"] {
+        assert!(!v[key].is_null(), "JSON lacks {key}");
+    }
+    assert_eq!(v["ranking"][0]["effect"], "precurvature");
+    assert!(v["ranking"][0]["params"]["kappa0_per_m"].as_f64().is_some());
+    let html = std::fs::read_to_string(report.join("index.html")).unwrap();
+    assert!(html.contains("<svg") && html.contains("precurvature"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn diagnose_errors_name_the_problem() {
+    let (ok, _, err) = inchworm(&["diagnose", "no/such/file.csv"]);
+    assert!(!ok && err.contains("no/such/file.csv"), "{err}");
+    let (ok, _, err) = inchworm(&["synth", "--effect", "gravity:g=2", "--out", "/tmp/x"]);
+    assert!(!ok && err.contains("library"), "{err}");
+    let (ok, _, err) = inchworm(&["diagnose", "x.csv", "--effects", "precurvature,warp"]);
+    assert!(!ok && err.contains("warp"), "{err}");
+}

@@ -246,6 +246,41 @@ pub fn parse(text: &str, path: &str) -> Result<Measurements> {
     Ok(Measurements { sessions, warnings })
 }
 
+/// Writes measurements in the file format (mm, with `sigma_mm` when every point has one).
+pub fn write(m: &Measurements) -> String {
+    let all_sigma = m.shots().all(|(_, s)| s.points.iter().all(|p| p.sigma.is_some()));
+    let mut out = String::from("session,shot,time_s,v1,v2,v3,v4,v5,x_mm,y_mm");
+    if all_sigma {
+        out.push_str(",sigma_mm");
+    }
+    out.push('\n');
+    for session in &m.sessions {
+        let name = if session.name.contains([',', '"']) {
+            format!("\"{}\"", session.name.replace('"', "\"\""))
+        } else {
+            session.name.clone()
+        };
+        for shot in &session.shots {
+            let volts: Vec<String> = shot.volts.iter().map(|v| format!("{v}")).collect();
+            for p in &shot.points {
+                out.push_str(&format!(
+                    "{name},{},{},{},{:.5},{:.5}",
+                    shot.shot,
+                    shot.time_s,
+                    volts.join(","),
+                    p.x * 1e3,
+                    p.y * 1e3
+                ));
+                if all_sigma {
+                    out.push_str(&format!(",{}", p.sigma.unwrap_or(0.0) * 1e3));
+                }
+                out.push('\n');
+            }
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

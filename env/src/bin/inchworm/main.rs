@@ -18,7 +18,9 @@ macro_rules! outln {
 }
 
 mod crawl_cmd;
+mod diagnose_cmd;
 mod shape_cmd;
+mod synth_cmd;
 
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -38,6 +40,10 @@ enum Command {
     Shape(shape_cmd::ShapeArgs),
     /// Run a gait for some cycles: displacement per cycle, anchoring, roof clearance.
     Crawl(crawl_cmd::CrawlArgs),
+    /// Write synthetic measurements (train.csv, test.csv) of the model with chosen effects.
+    Synth(synth_cmd::SynthArgs),
+    /// Compare the model with measurements: where it fails, which physical effect is missing.
+    Diagnose(diagnose_cmd::DiagnoseArgs),
 }
 
 /// Options shared by the subcommands.
@@ -60,10 +66,15 @@ pub struct Common {
 impl Common {
     /// The robot of `--robot`, or the default one.
     pub fn robot(&self) -> inchworm::Result<inchworm::robot::Robot> {
-        match &self.robot {
-            Some(p) => inchworm::robot::Robot::from_file(p),
-            None => Ok(inchworm::robot::Robot::default_robot()),
-        }
+        robot_of(self.robot.as_deref())
+    }
+}
+
+/// The robot of a `--robot` file, or the default one.
+pub fn robot_of(path: Option<&std::path::Path>) -> inchworm::Result<inchworm::robot::Robot> {
+    match path {
+        Some(p) => inchworm::robot::Robot::from_file(p),
+        None => Ok(inchworm::robot::Robot::default_robot()),
     }
 }
 
@@ -112,6 +123,8 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Shape(a) => shape_cmd::run(a),
         Command::Crawl(a) => crawl_cmd::run(a),
+        Command::Synth(a) => synth_cmd::run(a),
+        Command::Diagnose(a) => diagnose_cmd::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
