@@ -4,6 +4,7 @@
 
 use pyo3::prelude::*;
 
+mod diagnostics;
 mod errors;
 mod model;
 mod single;
@@ -15,6 +16,10 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<single::NativeEnv>()?;
     m.add_class::<vector::NativeVecEnv>()?;
     m.add_class::<model::Model>()?;
+    m.add_function(wrap_pyfunction!(diagnostics::diagnose_json, m)?)?;
+    m.add_function(wrap_pyfunction!(diagnostics::synthesize, m)?)?;
+    m.add_function(wrap_pyfunction!(diagnostics::library_json, m)?)?;
+    m.add_function(wrap_pyfunction!(diagnostics::predict, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }
