@@ -130,7 +130,10 @@ def test_paper_step_roof_aware_collides_less_than_max_gait(labels):
     assert max_gait["collision_rate"] == 1.0 and max_gait["mean_length"] < 150
     assert aware["collision_rate"] <= max_gait["collision_rate"]
     assert aware["collision_rate"] == 0.0 and profile["collision_rate"] == 0.0
-    assert aware["mean_length"] == 500 and 0.05 < aware["mean_displacement_cm"] < max_gait["mean_displacement_cm"]
+    # At 2 sub-steps per phase the low arches stride < 0.1 cm: both run to the 1000-step limit.
+    assert aware["mean_length"] == 1000 and 0.05 < aware["mean_displacement_cm"] < max_gait["mean_displacement_cm"]
+    # Crashing early never pays: the safe heuristics out-earn the gait that collides.
+    assert aware["mean_return"] > max_gait["mean_return"]
     # Fitting the whole profile arches higher than fitting the peak under the lowest roof point.
     assert profile["mean_displacement_cm"] > aware["mean_displacement_cm"]
     assert profile["mean_return"] > aware["mean_return"]

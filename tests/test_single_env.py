@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import gymnasium as gym
+import inchworm
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -30,7 +31,7 @@ def test_registered_with_time_limits_and_importable_by_module_prefix():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "20"
-    assert gym.spec("inchworm/RoofCrawl-v0").max_episode_steps == 500
+    assert gym.spec("inchworm/RoofCrawl-v0").max_episode_steps == 1000
 
 
 def test_step_types_and_spaces(env_id):
@@ -41,7 +42,9 @@ def test_step_types_and_spaces(env_id):
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
     assert type(reward) is float and type(terminated) is bool and type(truncated) is bool
     assert env.observation_space.contains(obs)
-    assert {"success", "collided", "sim_unstable", "displacement_cm"} <= set(info)
+    assert {"success", "collided", "sim_unstable"} <= set(info)
+    # Only the crawling tasks move; TargetShape reports no displacement rather than a fake 0.
+    assert ("displacement_cm" in info) == ("TargetShape" not in env_id)
     assert len(env.unwrapped.observation_labels) == env.observation_space.shape[0]
 
 
@@ -125,3 +128,32 @@ def test_seeding_rules():
     assert np.array_equal(c1, c2)
     with pytest.raises((TypeError, ValueError, gym.error.Error)):
         env.reset(seed=-1)
+
+
+def test_the_true_course_and_camera_view_profiles_are_available():
+    env = gym.make("inchworm/RoofCrawl-v0", course="paper_step", substeps=2)
+    env.reset(seed=0)
+    c = env.unwrapped.course()
+    assert c["roof"].shape[1] == 2 and c["roof"].shape[0] >= 4
+    assert abs(c["roof"][:, 1].max() - 0.014) < 1e-12 and abs(c["roof"][:, 1].min() - 0.009) < 1e-12
+    assert c["front_x"] - c["back_x"] > 0.49 and c["finish_x"] > c["start_x"]
+    assert gym.make("inchworm/TargetShape-v0").unwrapped.course() is None
+    model = inchworm.Model()
+    v = np.array([[520.0, 520.0, -1500.0, 520.0, 520.0]])
+    along_s, along_x = model.profiles(v, 41), model.profiles(v, 41, along="x")
+    # Same ends and peak; the x grid is shorter (contraction), so its interior points differ.
+    assert abs(along_s.max() - along_x.max()) < 2e-5
+    assert np.abs(along_s - along_x).max() > 2e-5
+    with pytest.raises(ValueError, match="along"):
+        model.profiles(v, 41, along="y")
+
+
+def test_effects_option_changes_the_physics_and_bad_effects_are_named():
+    def stride(**kw):
+        env = gym.make("inchworm/RoofCrawl-v0", course="open", substeps=2, **kw)
+        env.reset(seed=0)
+        return env.step(np.array([0.8, 0.8, -1.0, 0.8, 0.8], dtype=np.float32))[4]["displacement_cm"]
+
+    assert stride(effects=["actuator_gain:gain_3=-0.4"]) < 0.9 * stride()
+    with pytest.raises(ValueError, match="creep"):
+        gym.make("inchworm/RoofCrawl-v0", effects=["creep:per_decade=0.02"])

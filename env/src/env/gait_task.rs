@@ -15,7 +15,8 @@
 //!   (`roof_samples`, 24; 3 = no roof); progress along the course (0…1).
 //! - **Reward**: as `RoofCrawl` (see [`super::roof_world`]) with `d` the displacement of the
 //!   body's middle (the mean of the two ends) in the phase and `d₀ = 0.05 cm` (a fifth of the
-//!   paper's cycle): `d/d₀ − w·min(L, L_cap)/L₀` when clear, `−P − Δy_max/L₀` on a collision.
+//!   paper's cycle) and the phase's highest peak: `d/d₀ − w·max(d,0)/d₀·min(L, L_cap)/L_cap`
+//!   when clear, `−P − Δy_max/L₀` on a collision.
 //! - **Termination**: collision with the safety line; the back end passing the course's finish
 //!   (success); a failure of the shape solver (`sim_unstable`).
 //! - **Truncation**: at `max_episode_steps` (500 when made with `gymnasium.make`).
@@ -23,8 +24,9 @@
 
 use super::action::action_of;
 use super::config::{count, EnvConfig, TaskKind};
+use super::effects_option::EffectsOption;
 use super::roof_crawl::{crawl_scene, crawler_for};
-use super::roof_world::{CourseSource, CrawlReward, RoofView, ROOF_CLIP_CM};
+use super::roof_world::{tallest_arch, CourseSource, CrawlReward, RoofView, ROOF_CLIP_CM};
 use super::snapshot::{CourseState, TaskState};
 use super::spaces::BoxSpace;
 use super::task::{StepOutcome, Task};
@@ -48,6 +50,7 @@ pub struct GaitTask {
     view: RoofView,
     loss: RoofLoss,
     reward: CrawlReward,
+    effects: EffectsOption,
     profile_samples: usize,
     space: BoxSpace,
     last_back: f64,
@@ -60,7 +63,9 @@ impl GaitTask {
     pub fn new(config: &EnvConfig) -> Result<GaitTask> {
         config.check_applies_to(TaskKind::Gait)?;
         let robot = config.load_robot()?;
-        let crawler = crawler_for(&robot, config)?;
+        let effects = EffectsOption::parse(config.effects.as_deref().unwrap_or(&[]))?;
+        let mut crawler = crawler_for(&robot, config)?;
+        crawler.set_effects(effects.fixed());
         let view = RoofView::from_config(config)?;
         let open = CourseSource::Fixed(Course::from_roof(Roof::open()));
         let courses = CourseSource::from_option(config.course.as_ref(), open)?;
@@ -80,13 +85,24 @@ impl GaitTask {
             course: Course::from_roof(Roof::open()),
             loss: view.loss(),
             view,
-            reward: CrawlReward::from_config(config, 0.05)?,
+            reward: CrawlReward::from_config(config, 0.05, tallest_arch(&robot)?)?,
+            effects,
             profile_samples,
             space,
             last_back: 0.0,
             last_front: 0.0,
             phase: 0,
         })
+    }
+
+    /// The current course.
+    pub fn course(&self) -> &Course {
+        &self.course
+    }
+
+    /// The simulator.
+    pub fn crawler(&self) -> &Crawler {
+        &self.crawler
     }
 
     fn observe(&self, obs: &mut [f32]) -> Result<()> {
@@ -138,6 +154,9 @@ impl Task for GaitTask {
 
     fn reset(&mut self, rng: &mut Rng, obs: &mut [f32]) -> Result<()> {
         self.course = self.courses.next(rng);
+        if self.effects.is_random() {
+            self.crawler.set_effects(self.effects.draw(rng));
+        }
         self.crawler.reset(self.course.start_x, None)?;
         self.last_back = 0.0;
         self.last_front = 0.0;
@@ -149,7 +168,9 @@ impl Task for GaitTask {
         // Sub-steps of successive phases share the cross-cycle warm-start slots of a
         // five-phase gait, so a policy that settles into a gait is solved warm.
         let slot_phase = self.phase % 5;
-        let p = self.crawler.move_to(voltages, None, Some((&self.course.roof, &self.loss)), slot_phase, |_, _| {})?;
+        let mut peak = f64::NEG_INFINITY;
+        let roof = Some((&self.course.roof, &self.loss));
+        let p = self.crawler.move_to(voltages, None, roof, slot_phase, |_, shape| peak = peak.max(shape.peak().0))?;
         self.phase += 1;
         self.last_back = p.back;
         self.last_front = p.front;
@@ -157,7 +178,7 @@ impl Task for GaitTask {
         let success = self.crawler.back_x() >= self.course.finish_x;
         self.observe(obs)?;
         Ok(StepOutcome {
-            reward: self.reward.reward(d, p.worst_delta),
+            reward: self.reward.reward(d, p.worst_delta, peak),
             terminated: p.collided || success,
             success: success && !p.collided,
             collided: p.collided,

@@ -15,17 +15,22 @@
 //!   clearance to the safety line, `−Δy_max` (cm, clipped to [−1, 3]; 3 with no roof overhead);
 //!   and progress along the course (0 at the start, 1 at the finish).
 //! - **Reward**: displacement per cycle and the paper's roof loss, see
-//!   [`super::roof_world`]: `d/d₀ − w·min(L, L_cap)/L₀` when clear, `−P − Δy_max/L₀` on a
-//!   collision.
+//!   [`super::roof_world`]: `d/d₀ − w·max(d,0)/d₀·min(L, L_cap)/L_cap` when clear (`L` the
+//!   usable headroom left unused), `−P − Δy_max/L₀` on a collision.
 //! - **Termination**: a collision with the safety line at any sub-step of the cycle; the back end
 //!   passing the course's finish (success); a failure of the shape solver (`sim_unstable`).
-//! - **Truncation**: at `max_episode_steps` (500 when made with `gymnasium.make`).
+//! - **Truncation**: at `max_episode_steps` (1000 when made with `gymnasium.make`: the paper's
+//!   step roof takes about 620 cycles of a good policy).
 //! - **Courses**: the seeded procedural generator (default: [`super::roof_world::training_courses`]),
 //!   `"open"`, `"paper_step"`, a roof file, or generator settings (option `course`).
+//! - **Physics**: the robot file (option `robot`) and physical effects of the library, fixed or
+//!   drawn at every reset for domain randomisation (option `effects`, see
+//!   [`super::effects_option`]).
 
 use super::action::action_of;
 use super::config::{count, EnvConfig, TaskKind};
-use super::roof_world::{training_courses, CourseSource, CrawlReward, RoofView, ROOF_CLIP_CM};
+use super::effects_option::EffectsOption;
+use super::roof_world::{tallest_arch, training_courses, CourseSource, CrawlReward, RoofView, ROOF_CLIP_CM};
 use super::snapshot::{CourseState, TaskState};
 use super::spaces::BoxSpace;
 use super::task::{StepOutcome, Task};
@@ -49,6 +54,7 @@ pub struct RoofCrawl {
     view: RoofView,
     loss: RoofLoss,
     reward: CrawlReward,
+    effects: EffectsOption,
     gait: Gait,
     space: BoxSpace,
     previous_action: Vec<f64>,
@@ -69,7 +75,9 @@ impl RoofCrawl {
                 format!("has {} actuators; RoofCrawl's forward gait needs 5", robot.actuator_count()),
             ));
         }
-        let crawler = crawler_for(&robot, config)?;
+        let effects = EffectsOption::parse(config.effects.as_deref().unwrap_or(&[]))?;
+        let mut crawler = crawler_for(&robot, config)?;
+        crawler.set_effects(effects.fixed());
         let view = RoofView::from_config(config)?;
         let courses = CourseSource::from_option(config.course.as_ref(), CourseSource::Procedural(training_courses()))?;
         let course = Course::from_roof(Roof::open());
@@ -87,7 +95,8 @@ impl RoofCrawl {
             course,
             loss: view.loss(),
             view,
-            reward: CrawlReward::from_config(config, 0.25)?,
+            reward: CrawlReward::from_config(config, 0.25, tallest_arch(&robot)?)?,
+            effects,
             gait: Gait::forward(&[0.0; 5])?,
             space,
             previous_action: vec![0.0; n],
@@ -161,6 +170,9 @@ impl Task for RoofCrawl {
 
     fn reset(&mut self, rng: &mut Rng, obs: &mut [f32]) -> Result<()> {
         self.course = self.courses.next(rng);
+        if self.effects.is_random() {
+            self.crawler.set_effects(self.effects.draw(rng));
+        }
         self.crawler.reset(self.course.start_x, None)?;
         self.previous_action.iter_mut().for_each(|a| *a = 0.0);
         self.last_displacement = 0.0;
@@ -200,7 +212,7 @@ impl Task for RoofCrawl {
         let success = self.crawler.back_x() >= self.course.finish_x;
         self.observe(obs)?;
         Ok(StepOutcome {
-            reward: self.reward.reward(report.displacement, report.worst_delta),
+            reward: self.reward.reward(report.displacement, report.worst_delta, peak),
             terminated: report.collided || success,
             success: success && !report.collided,
             collided: report.collided,

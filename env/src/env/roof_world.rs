@@ -3,18 +3,24 @@
 //!
 //! ## Reward
 //! With `d` the forward displacement of the step (of the back end per cycle for `RoofCrawl`, of
-//! the body's middle per phase for `Gait`) and the paper's roof loss `L` of the step's closest
-//! approach to the safety line (the roof lowered by `margin_mm`), checked at every sub-step:
+//! the body's middle per phase for `Gait`) and the paper's roof loss of the step's closest
+//! approach to the safety line (the roof lowered by `margin_mm`), `Δy_max`, checked at every
+//! sub-step:
 //!
-//! - clear of the safety line: `r = d / d₀ − w · min(L, L_cap) / L₀`, where `L = −Δy_max` is the
-//!   headroom left unused (0 when no roof is over the body: nothing to use);
+//! - clear of the safety line: `r = d/d₀ − w · max(d, 0)/d₀ · min(L, L_cap)/L_cap`, where
+//!   `L = min(−Δy_max, max(0, h_reach − h_peak))` is the **usable** headroom left unused —
+//!   room under the safety line the robot could have filled with a taller arch (`h_reach`,
+//!   the peak of its tallest arch at the voltage limits) but did not (`h_peak`, the step's
+//!   highest peak). With no roof over the body `L = 0`. Wasted headroom costs a share `w` of
+//!   the stride at most, so the reward of a clear step is never below `(1 − w)·d/d₀` for
+//!   `d ≥ 0`, and standing still earns 0: ending an episode early never pays;
 //! - touching or crossing it anywhere in the step (a collision, `Δy_max > 0`):
 //!   `r = −P − Δy_max / L₀`, and the episode terminates.
 //!
 //! Defaults: `d₀ = 0.25 cm` per cycle (the paper's forward gait) or `0.05 cm` per phase,
-//! `w = 0.1`, `L₀ = 0.1 cm`, `L_cap = 0.5 cm`, `P = 10`. The loss term rewards arching into
-//! the available room (a taller arch is a longer stride); the cap keeps a robot far below a
-//! high roof from being punished without end.
+//! `w = 0.5`, `L_cap = 0.5 cm`, `L₀ = 0.1 cm`, `P = 10`. A taller arch is a longer stride, so
+//! the displacement term already rewards using the room; the loss term sharpens that signal
+//! where the stride barely changes, and charges nothing for headroom no arch could fill.
 
 use super::config::{count, non_negative, positive, CourseOption, EnvConfig};
 use crate::error::{Error, Result};
@@ -27,11 +33,12 @@ use std::path::Path;
 pub const ROOF_CLIP_CM: f32 = 3.0;
 
 /// The training courses of the crawling environments: the generator's families and heights,
-/// with shorter roofs and starts than [`CourseSpec::default`] so that episodes stay a few
-/// hundred steps long: 0.1–0.4 m of roof starting 0.2 m behind to 0.2 m ahead of the back
-/// end, ending at least 0.15 m ahead.
+/// with shorter roofs than [`CourseSpec::default`] so that episodes stay a few hundred steps
+/// long: 0.1–0.4 m of roof starting from 0.2 m behind the back end (already overhead) to
+/// 0.7 m ahead of it (beyond the front end of a 0.5 m robot, so that the roof is first seen
+/// in the lookahead and must be anticipated), ending at least 0.15 m ahead.
 pub fn training_courses() -> CourseSpec {
-    CourseSpec { length_m: (0.1, 0.4), start_gap_m: (-0.2, 0.2), min_travel_m: 0.15, ..CourseSpec::default() }
+    CourseSpec { length_m: (0.1, 0.4), start_gap_m: (-0.2, 0.7), min_travel_m: 0.15, ..CourseSpec::default() }
 }
 
 /// Where each episode's course comes from.
@@ -81,46 +88,84 @@ impl CourseSource {
 pub struct CrawlReward {
     /// `d₀` (m).
     pub displacement_scale: f64,
-    /// `w`.
+    /// `w`: the largest share of a stride that wasted headroom costs.
     pub loss_weight: f64,
-    /// `L₀` (m).
+    /// `L₀` (m): the collision depth that costs 1.
     pub loss_scale: f64,
-    /// `L_cap` (m).
+    /// `L_cap` (m): unused headroom that costs the full share `w`.
     pub loss_cap: f64,
     /// `P`.
     pub collision_penalty: f64,
+    /// `h_reach` (m): the peak of the robot's tallest arch.
+    pub reach: f64,
 }
 
 impl CrawlReward {
     /// The reward options of `config`, with `d₀ = displacement_scale_cm` defaulting to
-    /// `default_scale_cm`.
-    pub fn from_config(config: &EnvConfig, default_scale_cm: f64) -> Result<CrawlReward> {
+    /// `default_scale_cm`, for a robot whose tallest arch peaks at `reach` (m, see
+    /// [`tallest_arch`]).
+    pub fn from_config(config: &EnvConfig, default_scale_cm: f64, reach: f64) -> Result<CrawlReward> {
+        let loss_weight = non_negative("loss_weight", config.loss_weight, 0.5)?;
+        if loss_weight > 1.0 {
+            return Err(Error::invalid(
+                "option 'loss_weight'",
+                format!(
+                    "{loss_weight} is more than 1 (a share of the stride; more would make moving worse than standing)"
+                ),
+            ));
+        }
         Ok(CrawlReward {
             displacement_scale: 0.01
                 * positive("displacement_scale_cm", config.displacement_scale_cm, default_scale_cm)?,
-            loss_weight: non_negative("loss_weight", config.loss_weight, 0.1)?,
+            loss_weight,
             loss_scale: 0.01 * positive("loss_scale_cm", config.loss_scale_cm, 0.1)?,
-            loss_cap: 0.01 * non_negative("loss_cap_cm", config.loss_cap_cm, 0.5)?,
+            loss_cap: 0.01 * positive("loss_cap_cm", config.loss_cap_cm, 0.5)?,
             collision_penalty: non_negative("collision_penalty", config.collision_penalty, 10.0)?,
+            reach,
         })
     }
 
-    /// The reward of a step that moved `displacement` (m) and came within `delta_max` (m,
-    /// `Δy_max`; `None` when no roof was over the body) of the safety line.
-    pub fn reward(&self, displacement: f64, delta_max: Option<f64>) -> f64 {
+    /// The usable headroom left unused, `L` (m), of a step whose closest approach to the
+    /// safety line was `delta_max` (`None`: no roof over the body) and whose highest peak was
+    /// `peak` (m).
+    pub fn unused_headroom(&self, delta_max: Option<f64>, peak: f64) -> f64 {
+        match delta_max {
+            Some(d) if d <= 0.0 => (-d).min((self.reach - peak).max(0.0)),
+            _ => 0.0,
+        }
+    }
+
+    /// The reward of a step that moved `displacement` (m), came within `delta_max` (m,
+    /// `Δy_max`; `None` when no roof was over the body) of the safety line and peaked at
+    /// `peak` (m).
+    pub fn reward(&self, displacement: f64, delta_max: Option<f64>, peak: f64) -> f64 {
+        let stride = displacement / self.displacement_scale;
         match delta_max {
             Some(d) if d > 0.0 => -self.collision_penalty - d / self.loss_scale,
-            Some(d) => {
-                displacement / self.displacement_scale - self.loss_weight * (-d).min(self.loss_cap) / self.loss_scale
+            _ => {
+                let wasted = (self.unused_headroom(delta_max, peak) / self.loss_cap).min(1.0);
+                stride - self.loss_weight * stride.max(0.0) * wasted
             }
-            None => displacement / self.displacement_scale,
         }
     }
 }
 
-/// How the roof enters the observation: the safety line sampled at evenly spaced points from
-/// the back end to `lookahead` robot lengths ahead of the front end, as heights above the
-/// ground in cm, clipped to [0, [`ROOF_CLIP_CM`]] ("no roof" reads as the clip).
+/// The peak height (m) of `robot`'s tallest arch: the outer actuators at the highest and the
+/// middle one(s) at the lowest command voltage (the forward gait's arch at the limits), on
+/// flat ground.
+pub fn tallest_arch(robot: &crate::robot::Robot) -> Result<f64> {
+    let n = robot.actuator_count();
+    let (lo, hi) = (robot.limits.min, robot.limits.max);
+    let middle = |k: usize| 2 * k + 1 == n || 2 * k + 2 == n || 2 * k == n;
+    let v: Vec<f64> = (0..n).map(|k| if n > 2 && middle(k) { lo } else { hi }).collect();
+    Ok(robot.solve_shape(&v)?.peak().0)
+}
+
+/// How the roof enters the observation: the safety line at evenly spaced points from the back
+/// end to `lookahead` robot lengths ahead of the front end — each sample the lowest height of
+/// its cell between the neighbouring half-way points, so no notch hides between samples — as
+/// heights above the ground in cm, clipped to [0, [`ROOF_CLIP_CM`]] ("no roof" reads as the
+/// clip).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RoofView {
     /// Number of samples.
@@ -150,7 +195,7 @@ impl RoofView {
     pub fn observe(&self, roof: &Roof, back_x: f64, length: f64, out: &mut [f32]) -> Result<()> {
         let span = length * (1.0 + self.lookahead);
         let dx = span / (self.samples - 1) as f64;
-        roof.sample_safety(back_x, dx, self.samples, self.margin, out)?;
+        roof.sample_safety_cells(back_x, dx, self.samples, self.margin, out)?;
         for v in &mut out[..self.samples] {
             *v = (*v * 100.0).clamp(0.0, ROOF_CLIP_CM);
         }
@@ -169,15 +214,44 @@ mod tests {
 
     #[test]
     fn reward_follows_the_documented_formula() {
-        let r = CrawlReward::from_config(&EnvConfig::default(), 0.25).unwrap();
+        let r = CrawlReward::from_config(&EnvConfig::default(), 0.25, 0.0175).unwrap();
         // 0.25 cm forward in the open: 1.
-        assert!((r.reward(0.0025, None) - 1.0).abs() < 1e-12);
-        // 0.2 cm of unused headroom costs 0.1 · 0.2 / 0.1 = 0.2.
-        assert!((r.reward(0.0025, Some(-0.002)) - 0.8).abs() < 1e-12);
-        // Headroom beyond the cap costs the cap: 0.1 · 0.5 / 0.1.
-        assert!((r.reward(0.0, Some(-0.05)) + 0.5).abs() < 1e-12);
+        assert!((r.reward(0.0025, None, 0.0175) - 1.0).abs() < 1e-12);
+        // 0.2 cm of usable headroom wasted costs 0.5 · 1 · 0.2 / 0.5 = 0.2 of the stride.
+        assert!((r.reward(0.0025, Some(-0.002), 0.0155) - 0.8).abs() < 1e-12);
+        // Headroom above the tallest arch is not usable: a full arch under a high roof pays 1.
+        assert!((r.reward(0.0025, Some(-0.01), 0.0175) - 1.0).abs() < 1e-12);
+        // Wasting more than the cap costs the full share w.
+        assert!((r.reward(0.0025, Some(-0.01), 0.005) - 0.5).abs() < 1e-12);
+        // Standing still earns nothing, whatever the headroom; going backwards costs in full.
+        assert_eq!(r.reward(0.0, Some(-0.01), 0.0), 0.0);
+        assert!((r.reward(-0.0025, Some(-0.01), 0.0) + 1.0).abs() < 1e-12);
         // A collision 1 mm deep: −10 − 1.
-        assert!((r.reward(0.0025, Some(0.001)) + 11.0).abs() < 1e-12);
+        assert!((r.reward(0.0025, Some(0.001), 0.0175) + 11.0).abs() < 1e-12);
+        // A weight above 1 would make moving worse than standing.
+        let bad = EnvConfig { loss_weight: Some(1.5), ..EnvConfig::default() };
+        assert!(CrawlReward::from_config(&bad, 0.25, 0.0175).unwrap_err().to_string().contains("loss_weight"));
+    }
+
+    #[test]
+    fn the_tallest_arch_of_the_default_robot_is_the_forward_gait_arch_at_the_limits() {
+        let robot = crate::robot::Robot::default_robot();
+        let h = tallest_arch(&robot).unwrap();
+        let want = robot.solve_shape(&[500.0, 500.0, -1500.0, 500.0, 500.0]).unwrap().peak().0;
+        assert_eq!(h, want);
+        assert!(h > 0.015 && h < 0.0176, "{h}");
+    }
+
+    #[test]
+    fn a_notch_between_samples_still_shows() {
+        // Samples every 0.1 m; a 2 cm wide notch down to 0.5 cm at x = 0.15 between two.
+        let roof =
+            Roof::new("notch", vec![(0.0, 0.014), (0.14, 0.014), (0.15, 0.005), (0.16, 0.014), (0.5, 0.014)]).unwrap();
+        let view = RoofView { samples: 6, lookahead: 0.0, margin: 0.001 };
+        let mut out = [0.0f32; 6];
+        view.observe(&roof, 0.0, 0.5, &mut out).unwrap();
+        assert!((out[1] - 0.4).abs() < 1e-5 && (out[2] - 0.4).abs() < 1e-5, "{out:?}");
+        assert!((out[0] - 1.3).abs() < 1e-5 && (out[4] - 1.3).abs() < 1e-5, "{out:?}");
     }
 
     #[test]

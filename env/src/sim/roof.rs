@@ -311,6 +311,25 @@ impl Roof {
         }
         Ok(())
     }
+
+    /// Like [`Roof::sample_safety`], but each sample is the **lowest** safety-line height over
+    /// its cell `[x_k − dx/2, x_k + dx/2]` (clipped to `[x0, x0 + (n−1)·dx]`), so a notch
+    /// narrower than the spacing still shows: what an observation of the roof should report.
+    pub fn sample_safety_cells(&self, x0: f64, dx: f64, n: usize, margin: f64, out: &mut [f32]) -> Result<()> {
+        finite("sample_safety_cells x0", x0)?;
+        finite("sample_safety_cells dx", dx)?;
+        finite("sample_safety_cells margin", margin)?;
+        if out.len() < n {
+            return Err(Error::invalid("sample_safety_cells out", format!("has {} slots but n = {n}", out.len())));
+        }
+        let last = x0 + n.saturating_sub(1) as f64 * dx;
+        for (k, slot) in out[..n].iter_mut().enumerate() {
+            let x = x0 + k as f64 * dx;
+            let h = self.min_height_over((x - 0.5 * dx).max(x0), (x + 0.5 * dx).min(last));
+            *slot = if h.is_finite() { (h - margin) as f32 } else { NO_ROOF_HEIGHT_M as f32 };
+        }
+        Ok(())
+    }
 }
 
 /// Vertices of a sinusoid on `[xs, xe]` on a phase grid of step 2π/32 anchored at the

@@ -21,13 +21,20 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from inchworm._native import Model, __version__
+try:
+    from inchworm._native import Model, __version__
+except ImportError as e:  # pragma: no cover - only without a built extension
+    raise ImportError(
+        "inchworm's Rust extension (inchworm._native) is not built or not importable: "
+        f"{e}. Build it with `./run.sh test` or `cd bindings/python && maturin develop --release` "
+        "inside your virtual environment."
+    ) from e
 from inchworm.envs import GaitEnv, InchwormEnv, RoofCrawlEnv, TargetShapeEnv
 from inchworm.vector import GaitVectorEnv, InchwormVectorEnv, RoofCrawlVectorEnv, TargetShapeVectorEnv
 
 #: Registered ids, with their default time limits (steps).
 ENV_IDS = {
-    "inchworm/RoofCrawl-v0": ("RoofCrawl", 500),
+    "inchworm/RoofCrawl-v0": ("RoofCrawl", 1000),
     "inchworm/Gait-v0": ("Gait", 500),
     "inchworm/TargetShape-v0": ("TargetShape", 20),
 }

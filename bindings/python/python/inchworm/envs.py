@@ -124,6 +124,22 @@ class InchwormEnv(gym.Env):
         a = as_action(a, (a.shape[0], a.shape[1], *self.action_space.shape))
         return self._native.rollouts(bytes(state), a)
 
+    def course(self) -> Optional[dict]:
+        """The true course of a crawling task (what the observation samples), in world metres:
+        ``roof`` (an (k, 2) array of roof vertices ``x, y``; empty with no roof), ``start_x``,
+        ``finish_x`` and the robot's ``back_x`` and ``front_x``. None for TargetShape."""
+        c = self._native.course()
+        if c is None:
+            return None
+        roof, start, finish, back, front = c
+        return {
+            "roof": np.asarray(roof, dtype=np.float64).reshape(-1, 2),
+            "start_x": start,
+            "finish_x": finish,
+            "back_x": back,
+            "front_x": front,
+        }
+
     def render(self):
         """An ``(H, W, 3)`` uint8 frame in ``rgb_array`` mode (None without a render mode)."""
         if self.render_mode == "rgb_array":
@@ -144,19 +160,25 @@ class RoofCrawlEnv(InchwormEnv):
     - **Action**: ``Box(-1, 1, (5,), float32)``, V1…V5 of the cycle; 0 is 0 V, +1 the highest
       and −1 the lowest command voltage (+500 V and −1500 V for the default robot).
     - **Observation** (float32, bounded): the roof's safety line at ``roof_samples`` (24) points
-      from the back end to ``lookahead`` (0.5) robot lengths ahead of the front end, heights in
-      cm clipped to [0, 3] (3 = no roof); the previous action (5); the last cycle's
+      from the back end to ``lookahead`` (0.5) robot lengths ahead of the front end, each the
+      lowest height over its cell, in cm clipped to [0, 3] (3 = no roof); the previous action (5); the last cycle's
       displacement (cm, ±1); its clearance to the safety line (cm, [−1, 3]); progress (0…1).
-    - **Reward**: ``d/d₀ − w·min(L, L_cap)/L₀`` when clear of the safety line, with ``d`` the
-      displacement per cycle and ``L`` the paper's roof loss (the unused headroom, 0 with no
-      roof overhead); ``−P − Δy_max/L₀`` on a collision. Defaults ``d₀ = 0.25 cm``, ``w = 0.1``,
-      ``L₀ = 0.1 cm``, ``L_cap = 0.5 cm``, ``P = 10`` (options ``displacement_scale_cm``,
-      ``loss_weight``, ``loss_scale_cm``, ``loss_cap_cm``, ``collision_penalty``).
+    - **Reward**: ``d/d₀ − w·max(d,0)/d₀·min(L, L_cap)/L_cap`` when clear of the safety line,
+      with ``d`` the displacement per cycle and ``L`` the paper's roof loss restricted to usable
+      headroom: the room under the safety line left unused that the robot's tallest arch could
+      have filled (0 with no roof overhead). Standing still earns 0; wasted headroom costs at
+      most the share ``w`` of the stride. ``−P − Δy_max/L₀`` on a collision. Defaults
+      ``d₀ = 0.25 cm``, ``w = 0.5``, ``L_cap = 0.5 cm``, ``L₀ = 0.1 cm``, ``P = 10`` (options
+      ``displacement_scale_cm``, ``loss_weight``, ``loss_cap_cm``, ``loss_scale_cm``,
+      ``collision_penalty``).
     - **Termination**: a collision at any sub-step; the back end passing the course's finish
       (``info["success"]``); a failure of the shape solver (``info["sim_unstable"]``).
-    - **Truncation**: ``max_episode_steps`` (500 with ``gymnasium.make``).
+    - **Truncation**: ``max_episode_steps`` (1000 with ``gymnasium.make``; the paper's step
+      roof takes about 620 cycles of a good policy).
     - **Options**: ``course`` (``"procedural"`` (default), ``"open"``, ``"paper_step"``, a roof
-      file, or a dict of generator settings), ``robot`` (a robot file), ``substeps`` (8),
+      file, or a dict of generator settings), ``robot`` (a robot file), ``effects`` (physical
+      effects of the library such as ``["precurvature:kappa0_per_m=0.3"]``; a value written
+      ``lo..hi`` is drawn at every reset — domain randomisation), ``substeps`` (8),
       ``tie`` (0.05), ``margin_mm`` (1), ``roof_samples``, ``lookahead`` and the reward options.
     """
 
