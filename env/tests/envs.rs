@@ -254,12 +254,38 @@ fn roof_crawl_rewards_forward_motion_and_punishes_collisions() {
     assert!(collided, "the paper's first arch must hit the 1.4 cm roof");
 }
 
+/// Effects act in the simulator: a fixed one changes the stride; a ranged one is drawn at
+/// every reset, the same for the same seed and different across episodes.
+#[test]
+fn effects_change_the_physics_and_ranges_are_drawn_per_episode() {
+    let first_stride = |json: &str, seed: u64| {
+        let mut env = Env::new(TaskKind::RoofCrawl, &config(json)).unwrap();
+        let mut obs = vec![0.0; env.observation_space().len()];
+        env.reset(Some(seed), &mut obs).unwrap();
+        env.step(&[0.8, 0.8, -1.0, 0.8, 0.8], &mut obs).unwrap().displacement
+    };
+    let plain = first_stride(r#"{"course": "open", "substeps": 2}"#, 0);
+    let weak = first_stride(r#"{"course": "open", "substeps": 2, "effects": ["actuator_gain:gain_3=-0.4"]}"#, 0);
+    assert!(weak < 0.9 * plain, "a 40 % weaker middle actuator arches less: {weak} vs {plain}");
+    let ranged = r#"{"course": "open", "substeps": 2, "effects": ["actuator_gain:gain_3=-0.4..0.0"]}"#;
+    let (a, b, c) = (first_stride(ranged, 1), first_stride(ranged, 1), first_stride(ranged, 2));
+    assert_eq!(a.to_bits(), b.to_bits());
+    assert_ne!(a.to_bits(), c.to_bits());
+    assert!(a >= weak - 1e-12 && a <= plain + 1e-12, "{weak} ≤ {a} ≤ {plain}");
+    // Effects the simulator cannot run are refused by name.
+    let e = Env::new(TaskKind::RoofCrawl, &config(r#"{"effects": ["creep:per_decade=0.02"]}"#)).unwrap_err();
+    assert!(e.to_string().contains("effects") && e.to_string().contains("creep"), "{e}");
+    let e = Env::new(TaskKind::TargetShape, &config(r#"{"effects": []}"#)).unwrap_err();
+    assert!(e.to_string().contains("does not apply"), "{e}");
+}
+
 /// Snapshots restore bit-exactly, even into an environment with another history (whose
 /// solver caches differ), for every task.
 #[test]
 fn snapshots_restore_identical_futures_into_fresh_environments() {
     for (kind, json) in [
         (TaskKind::RoofCrawl, r#"{"substeps": 3}"#),
+        (TaskKind::RoofCrawl, r#"{"substeps": 3, "effects": ["actuator_gain:gain_3=-0.3..0.3"]}"#),
         (TaskKind::Gait, r#"{"substeps": 3, "course": "procedural"}"#),
         (TaskKind::TargetShape, "{}"),
     ] {
@@ -310,7 +336,7 @@ fn foreign_or_damaged_snapshots_are_refused_and_change_nothing() {
     assert!(e.contains("another task"), "{e}");
     let mut other_options = Env::new(TaskKind::RoofCrawl, &config(r#"{"substeps": 3}"#)).unwrap();
     assert!(other_options.restore(&snap).unwrap_err().to_string().contains("other options"));
-    assert!(crawl.restore(b"hello").unwrap_err().to_string().contains("IWSNAP01"));
+    assert!(crawl.restore(b"hello").unwrap_err().to_string().contains("IWSNAP02"));
     assert!(crawl.restore(&snap[..snap.len() / 2]).unwrap_err().to_string().contains("damaged"));
     let mut flipped = snap.clone();
     for b in flipped.iter_mut().skip(40).step_by(97) {

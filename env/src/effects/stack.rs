@@ -106,6 +106,18 @@ impl EffectStack {
         Ok(())
     }
 
+    /// The shape problem at commanded voltages `volts` for a simulator that keeps no history
+    /// (the voltage effects see a single shot at time 0), into `problem`. Without effects
+    /// this only rewrites the cells, the simulator's hot path.
+    pub fn build(&self, robot: &Robot, volts: &[f64], problem: &mut ShapeProblem) -> Result<()> {
+        if self.effects.is_empty() {
+            return robot.cells_into(volts, &mut problem.cells);
+        }
+        let mut effective = [volts.to_vec()];
+        self.voltages(&[0.0], &mut effective)?;
+        self.problem_into(robot, &effective[0], &ShotContext::default(), problem)
+    }
+
     /// The weight of the elastica in the prediction (the sum over effects, clamped to [0, 2]).
     pub fn elastica_weight(&self) -> f64 {
         self.effects.iter().map(|e| e.effect.elastica_weight(&e.params)).sum::<f64>().clamp(0.0, 2.0)

@@ -70,6 +70,10 @@ pub enum TargetSet {
 pub struct EnvConfig {
     /// Robot file (TOML); default: the embedded robot of MODEL.md.
     pub robot: Option<String>,
+    /// Physical effects acting in the simulator, `name:param=value` or `name:param=lo..hi`
+    /// (drawn at every reset: domain randomisation); see [`super::effects_option`]
+    /// (RoofCrawl, Gait).
+    pub effects: Option<Vec<String>>,
     /// Sub-steps per quasi-static phase (1–64).
     pub substeps: Option<usize>,
     /// Friction near-tie threshold of the anchoring (0–0.5).
@@ -114,7 +118,8 @@ impl EnvConfig {
     pub fn check_applies_to(&self, task: TaskKind) -> Result<()> {
         let roof_tasks = [TaskKind::RoofCrawl, TaskKind::Gait];
         let profile_tasks = [TaskKind::Gait, TaskKind::TargetShape];
-        let checks: [(&str, bool, &[TaskKind]); 12] = [
+        let checks: [(&str, bool, &[TaskKind]); 13] = [
+            ("effects", self.effects.is_some(), &roof_tasks),
             ("course", self.course.is_some(), &roof_tasks),
             ("displacement_scale_cm", self.displacement_scale_cm.is_some(), &roof_tasks),
             ("loss_weight", self.loss_weight.is_some(), &roof_tasks),

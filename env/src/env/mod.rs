@@ -13,6 +13,7 @@
 
 pub mod action;
 pub mod config;
+pub mod effects_option;
 pub mod gait_task;
 pub mod rollout;
 pub mod roof_crawl;
@@ -25,6 +26,7 @@ pub mod task;
 pub mod vector;
 
 pub use config::{EnvConfig, TaskKind};
+pub use effects_option::EffectsOption;
 pub use single::Env;
 pub use task::{StepOutcome, Task};
 pub use vector::{AutoresetMode, Batch, VecEnv};

@@ -16,6 +16,7 @@ use super::gait::Gait;
 use super::roof::{Clearance, Roof, RoofLoss};
 use crate::beam::contact::ContactLoad;
 use crate::beam::{Shape, ShapeProblem, SolveStats, SolverOptions};
+use crate::effects::{AppliedEffect, EffectStack};
 use crate::error::{Error, Result};
 use crate::robot::{FrictionZone, Robot};
 use crate::sim::voltage_path::PathSolver;
@@ -113,6 +114,9 @@ pub struct CrawlerState {
     pub shape: Shape,
     /// The last cycle's sub-step shapes (warm starts of the next cycle).
     pub cycle_cache: Vec<(Vec<f64>, Shape)>,
+    /// Parameters of the physical effects acting (one list per effect of
+    /// [`Crawler::effects`]).
+    pub effect_params: Vec<Vec<f64>>,
 }
 
 /// The simulator: one robot, its current shape and position.
@@ -132,6 +136,8 @@ pub struct Crawler {
     /// sub-step warm-starts from its counterpart when that is closer than the previous
     /// sub-step, which it is whenever the gait repeats with similar voltages.
     cycle_cache: Vec<(Vec<f64>, Shape)>,
+    /// Physical effects acting on the robot (none: the plain model).
+    effects: EffectStack,
 }
 
 impl Crawler {
@@ -159,6 +165,7 @@ impl Crawler {
             loads: Vec::new(),
             atoms: Vec::new(),
             cycle_cache: Vec::new(),
+            effects: EffectStack::default(),
         };
         c.reset(back_x, None)?;
         Ok(c)
@@ -172,6 +179,7 @@ impl Crawler {
             back_x: self.back_x,
             shape: self.shape.clone(),
             cycle_cache: self.cycle_cache.clone(),
+            effect_params: self.effects.effects.iter().map(|e| e.params.clone()).collect(),
         }
     }
 
@@ -188,6 +196,21 @@ impl Crawler {
             return Err(Error::invalid("crawler state", "its shapes do not belong to this robot"));
         }
         crate::error::finite("crawler state back_x", state.back_x)?;
+        if state.effect_params.len() != self.effects.effects.len() {
+            return Err(Error::invalid(
+                "crawler state",
+                format!(
+                    "holds {} effects, the simulator has {}",
+                    state.effect_params.len(),
+                    self.effects.effects.len()
+                ),
+            ));
+        }
+        let mut effects = self.effects.clone();
+        for (applied, params) in effects.effects.iter_mut().zip(&state.effect_params) {
+            *applied = AppliedEffect::new(applied.effect.clone(), params.clone())?;
+        }
+        self.effects = effects;
         self.voltages.clone_from(&state.voltages);
         self.back_x = state.back_x;
         self.shape.clone_from(&state.shape);
@@ -198,6 +221,20 @@ impl Crawler {
         Ok(())
     }
 
+    /// The physical effects acting on the robot.
+    pub fn effects(&self) -> &EffectStack {
+        &self.effects
+    }
+
+    /// Lets `effects` act on the robot from the next solve on (the caller checks that they
+    /// need nothing the simulator lacks, e.g. with [`crate::env::EffectsOption`]). The
+    /// last cycle's shapes are forgotten: they belong to other physics. Call
+    /// [`Crawler::reset`] next for a consistent state.
+    pub fn set_effects(&mut self, effects: EffectStack) {
+        self.effects = effects;
+        self.cycle_cache.clear();
+    }
+
     /// Puts the robot at `back_x` in the state `voltages` (flat if `None`), solved from scratch.
     pub fn reset(&mut self, back_x: f64, voltages: Option<&[f64]>) -> Result<()> {
         crate::error::finite("crawl back-end position", back_x)?;
@@ -205,7 +242,7 @@ impl Crawler {
             Some(v) => v.to_vec(),
             None => vec![0.0; self.robot.actuator_count()],
         };
-        self.robot.cells_into(&v, &mut self.problem.cells)?;
+        self.effects.build(&self.robot, &v, &mut self.problem)?;
         self.path.solver_mut().solve_cold_into(&self.problem, &mut self.shape)?;
         self.voltages = v;
         self.back_x = back_x;
@@ -351,7 +388,7 @@ impl Crawler {
     /// One quasi-static sub-step to `v`: solve, anchor, move. `slot` identifies the
     /// sub-step within a cycle for the cross-cycle warm start.
     fn substep(&mut self, v: &[f64], slot: Option<usize>) -> Result<Anchor> {
-        self.robot.cells_into(v, &mut self.problem.cells)?;
+        self.effects.build(&self.robot, v, &mut self.problem)?;
         let distance = |a: &[f64]| a.iter().zip(v).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
         let cached =
             slot.and_then(|k| self.cycle_cache.get(k)).filter(|(cv, _)| distance(cv) < distance(&self.voltages));
@@ -365,10 +402,10 @@ impl Crawler {
                 self.next.stats = reused;
             }
             _ => {
-                let robot = &self.robot;
+                let (robot, effects) = (&self.robot, &self.effects);
                 self.path.solve(
                     &self.problem,
-                    |v, p| robot.cells_into(v, &mut p.cells),
+                    |v, p| effects.build(robot, v, p),
                     (&self.voltages, &self.shape),
                     cached.map(|(_, shape)| shape),
                     v,
