@@ -97,21 +97,33 @@ impl Model {
         Ok(self.map_rows(py, voltages, |s| s.peak().0)?.into_pyarray(py))
     }
 
-    /// Heights (m) at `samples` evenly spaced arc lengths of the shape of every row of
-    /// `voltages`: an (m × samples) array.
-    #[pyo3(signature = (voltages, samples=21))]
+    /// Heights (m) of the shape of every row of `voltages` at `samples` evenly spaced points:
+    /// arc lengths `0…L` along the strip (`along="s"`, the default) or horizontal distances
+    /// from the back end `0…span` (`along="x"`, what a camera sees); an (m × samples) array.
+    #[pyo3(signature = (voltages, samples=21, along="s"))]
     fn profiles<'py>(
         &self,
         py: Python<'py>,
         voltages: PyReadonlyArray2<'py, f64>,
         samples: usize,
+        along: &str,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         if !(2..=10_000).contains(&samples) {
             return Err(PyValueError::new_err(format!("samples must be in 2..=10000, got {samples}")));
         }
+        let by_x = match along {
+            "s" => false,
+            "x" => true,
+            other => return Err(PyValueError::new_err(format!("along must be 's' or 'x', got {other:?}"))),
+        };
         let rows = self.map_rows(py, voltages, |s| {
-            let l = s.length();
-            (0..samples).map(|k| s.height(l * k as f64 / (samples - 1) as f64)).collect::<Vec<_>>()
+            let f = |k: usize| k as f64 / (samples - 1) as f64;
+            if by_x {
+                let span = s.span();
+                (0..samples).map(|k| s.height(inchworm::diagnose::predict::s_at_x(s, span * f(k)))).collect::<Vec<_>>()
+            } else {
+                (0..samples).map(|k| s.height(s.length() * f(k))).collect::<Vec<_>>()
+            }
         })?;
         let m = rows.len();
         let a =

@@ -3,6 +3,7 @@
 
 use crate::errors::IntoPyResult;
 use inchworm::env::rollout::rollouts;
+use inchworm::env::single::AnyTask;
 use inchworm::env::{Env, EnvConfig, StepOutcome, Task, TaskKind};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray3, PyUntypedArrayMethods};
@@ -17,13 +18,18 @@ type StepResult<'py> = (Bound<'py, PyArray1<f32>>, f64, bool, Bound<'py, PyDict>
 type RolloutResult<'py> =
     (Bound<'py, PyArray3<f32>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<bool>>, Bound<'py, PyArray1<usize>>);
 
+/// `(roof vertices, start x, finish x, back x, front x)` of `course`.
+type CourseView = (Vec<(f64, f64)>, f64, f64, f64, f64);
+
 /// One step's scalar results, as a Python dict of plain floats and bools.
 pub fn outcome_dict<'py>(py: Python<'py>, o: &StepOutcome) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("success", o.success)?;
     d.set_item("collided", o.collided)?;
     d.set_item("sim_unstable", o.sim_unstable)?;
-    d.set_item("displacement_cm", 100.0 * o.displacement)?;
+    if o.displacement.is_finite() {
+        d.set_item("displacement_cm", 100.0 * o.displacement)?;
+    }
     if o.delta_max.is_finite() {
         d.set_item("clearance_cm", -100.0 * o.delta_max)?;
     }
@@ -151,6 +157,18 @@ impl NativeEnv {
         let rewards = Array2::from_shape_vec((k, t), out.rewards).map_err(|e| PyValueError::new_err(e.to_string()))?;
         let term = Array2::from_shape_vec((k, t), out.terminated).map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok((obs.into_pyarray(py), rewards.into_pyarray(py), term.into_pyarray(py), out.steps.into_pyarray(py)))
+    }
+
+    /// The current course of a crawling task: `(roof vertices [(x, y)] in m (empty: no
+    /// roof), start x, finish x, back-end x, front-end x)` in world metres; `None` for
+    /// `TargetShape`.
+    fn course(&self) -> Option<CourseView> {
+        let (course, crawler) = match self.env.task() {
+            AnyTask::RoofCrawl(t) => (t.course(), t.crawler()),
+            AnyTask::Gait(t) => (t.course(), t.crawler()),
+            AnyTask::TargetShape(_) => return None,
+        };
+        Some((course.roof.vertices().to_vec(), course.start_x, course.finish_x, crawler.back_x(), crawler.front_x()))
     }
 
     /// A copy of this environment, its state included (for branching the simulation).

@@ -225,7 +225,7 @@ impl Task for TargetShape {
             success,
             collided: false,
             sim_unstable: false,
-            displacement: 0.0,
+            displacement: f64::NAN,
             delta_max: f64::NAN,
             shape_error: self.error,
         })

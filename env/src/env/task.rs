@@ -21,7 +21,7 @@ pub struct StepOutcome {
     /// The shape solver failed; the observation is the last good one, clamped.
     pub sim_unstable: bool,
     /// Forward displacement of the step (m): back end per cycle (`RoofCrawl`), body middle
-    /// per phase (`Gait`), 0 for `TargetShape`.
+    /// per phase (`Gait`), NaN for `TargetShape` (nothing moves).
     pub displacement: f64,
     /// The step's closest approach to the safety line (m, `Δy_max`, `> 0` a collision);
     /// NaN when no roof was over the body or the task has none.
