@@ -52,6 +52,7 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--num-envs", type=positive_int, default=8, help="parallel environments (default 8)")
     p.add_argument("--seed", type=int, default=0, help="training seed (sub-env i gets seed + i; default 0)")
     p.add_argument("--substeps", type=positive_int, default=None, help="sub-steps per phase, crawling tasks only (default 4)")
+    p.add_argument("--action-mode", choices=("voltage", "gait_fraction"), default=None, help="RoofCrawl only: what the learner's actions mean (default voltage; gait_fraction: each entry scales the tallest forward arch, an easier start). The scripted baselines always act in volts")
     p.add_argument("--course", type=course_value, default=None, help="procedural, open, paper_step, a roof file or JSON generator settings (crawling tasks; default: the task's)")
     p.add_argument("--eval-episodes", type=positive_int, default=20, help="evaluation episodes per policy (default 20)")
     p.add_argument("--eval-seed", type=int, default=1_000_000, help="evaluation episode k resets with eval-seed + k (default 1000000)")
@@ -71,6 +72,8 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
         p.error(f"--gradient-steps must be -1 or at least 1, got {a.gradient_steps}")
     if not 0.0 < a.gamma <= 1.0:
         p.error(f"--gamma must be in (0, 1], got {a.gamma}")
+    if a.action_mode is not None and a.task != "RoofCrawl":
+        p.error(f"--action-mode applies to RoofCrawl only, not {a.task}")
     if a.task in CRAWL_TASKS and a.substeps is None:
         a.substeps = 4
     if a.out is None:
@@ -172,8 +175,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
 
     torch.set_num_threads(1)
     env_id, opts = TASKS[a.task], task_options(a)
+    # The learner's options: the task's, plus what its actions mean (the scripted gaits act in volts).
+    learner_opts = dict(opts, **({"action_mode": a.action_mode} if a.action_mode else {}))
     try:
-        base = inchworm.sb3.VecEnv(a.task, num_envs=a.num_envs, seed=a.seed, num_threads=a.num_threads, **opts)
+        base = inchworm.sb3.VecEnv(a.task, num_envs=a.num_envs, seed=a.seed, num_threads=a.num_threads, **learner_opts)
     except ValueError as e:
         print(f"error: bad environment options {opts}: {e}", file=sys.stderr)
         return 2
@@ -181,7 +186,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     venv = VecNormalize(VecMonitor(base), gamma=a.gamma)
     model = make_model(a, venv)
     log = EpisodeLog(a.timesteps)
-    print(f"training {a.algo.upper()} on {env_id} {opts} for {a.timesteps} steps with {a.num_envs} envs -> {a.out}")
+    print(f"training {a.algo.upper()} on {env_id} {learner_opts} for {a.timesteps} steps with {a.num_envs} envs -> {a.out}")
     t0 = time.perf_counter()
     model.learn(total_timesteps=a.timesteps, callback=log.callback)
     train_s = time.perf_counter() - t0
@@ -198,17 +203,20 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     # Evaluation from the saved files, with the normalisation frozen.
     t1 = time.perf_counter()
     learned = (PPO if a.algo == "ppo" else SAC).load(model_path, device="cpu")
-    stats = VecNormalize.load(norm_path, inchworm.sb3.VecEnv(a.task, num_envs=1, **opts))
-    policies: dict[str, Any] = {f"{a.algo}_{a.timesteps}": SB3Policy(learned, stats)}
+    stats = VecNormalize.load(norm_path, inchworm.sb3.VecEnv(a.task, num_envs=1, **learner_opts))
+    name = f"{a.algo}_{a.timesteps}" + (f"_{a.action_mode}" if a.action_mode else "")
+    policies: dict[str, Any] = {}
     if a.task == "RoofCrawl":
         policies.update(scripted_policies(base.observation_labels, seed=a.eval_seed))
     else:
         policies["random"] = RandomPolicy(a.eval_seed, base.action_space.shape[0])
-    rows = compare(policies, env_id, a.eval_episodes, a.eval_seed, **opts)
+    # The same seeded courses for all (the action mode draws nothing).
+    rows = compare({name: SB3Policy(learned, stats)}, env_id, a.eval_episodes, a.eval_seed, **learner_opts)
+    rows += compare(policies, env_id, a.eval_episodes, a.eval_seed, **opts)
     eval_s = time.perf_counter() - t1
     title = f"{a.task}{' ' + str(opts) if opts else ''}: {a.eval_episodes} episodes, seeds {a.eval_seed}+k"
     meta = {
-        "env_id": env_id, "options": opts, "algo": a.algo, "timesteps": int(model.num_timesteps), "num_envs": a.num_envs,
+        "env_id": env_id, "options": opts, "learner_options": learner_opts, "algo": a.algo, "timesteps": int(model.num_timesteps), "num_envs": a.num_envs,
         "seed": a.seed, "eval_seed": a.eval_seed, "eval_episodes": a.eval_episodes, "train_seconds": round(train_s, 1),
         "eval_seconds": round(eval_s, 1), "training_episodes": len(log.episodes),
         "hyperparameters": {"n_steps": a.n_steps, "batch_size": a.batch_size, "learning_rate": a.learning_rate, "gamma": a.gamma},

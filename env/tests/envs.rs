@@ -279,6 +279,25 @@ fn effects_change_the_physics_and_ranges_are_drawn_per_episode() {
     assert!(e.to_string().contains("does not apply"), "{e}");
 }
 
+/// `action_mode = "gait_fraction"`: +1 is the tallest forward arch, −1 lies flat, 0 half.
+#[test]
+fn gait_fraction_actions_scale_the_tallest_forward_arch() {
+    let run = |json: &str, a: [f32; 5]| {
+        let mut env = Env::new(TaskKind::RoofCrawl, &config(json)).unwrap();
+        let mut obs = vec![0.0; env.observation_space().len()];
+        env.reset(Some(0), &mut obs).unwrap();
+        env.step(&a, &mut obs).unwrap().displacement
+    };
+    let fraction = r#"{"course": "open", "substeps": 2, "action_mode": "gait_fraction"}"#;
+    let plain = r#"{"course": "open", "substeps": 2}"#;
+    assert_eq!(run(fraction, [1.0; 5]).to_bits(), run(plain, [1.0, 1.0, -1.0, 1.0, 1.0]).to_bits());
+    assert_eq!(run(fraction, [-1.0; 5]), 0.0);
+    // Half of every voltage: +250 V outside, −750 V in the middle (actions 0.5 and −0.5).
+    assert_eq!(run(fraction, [0.0; 5]).to_bits(), run(plain, [0.5, 0.5, -0.5, 0.5, 0.5]).to_bits());
+    let e = Env::new(TaskKind::RoofCrawl, &config(r#"{"action_mode": "relative"}"#)).unwrap_err();
+    assert!(e.to_string().contains("action_mode"), "{e}");
+}
+
 /// Snapshots restore bit-exactly, even into an environment with another history (whose
 /// solver caches differ), for every task.
 #[test]

@@ -78,6 +78,8 @@ pub struct EnvConfig {
     pub substeps: Option<usize>,
     /// Friction near-tie threshold of the anchoring (0–0.5).
     pub tie: Option<f64>,
+    /// What an action means: `"voltage"` (default) or `"gait_fraction"` (RoofCrawl).
+    pub action_mode: Option<String>,
     /// Safety margin of the roof loss (mm).
     pub margin_mm: Option<f64>,
     /// Roofs of the episodes (RoofCrawl, Gait).
@@ -118,7 +120,8 @@ impl EnvConfig {
     pub fn check_applies_to(&self, task: TaskKind) -> Result<()> {
         let roof_tasks = [TaskKind::RoofCrawl, TaskKind::Gait];
         let profile_tasks = [TaskKind::Gait, TaskKind::TargetShape];
-        let checks: [(&str, bool, &[TaskKind]); 13] = [
+        let checks: [(&str, bool, &[TaskKind]); 14] = [
+            ("action_mode", self.action_mode.is_some(), &[TaskKind::RoofCrawl]),
             ("effects", self.effects.is_some(), &roof_tasks),
             ("course", self.course.is_some(), &roof_tasks),
             ("displacement_scale_cm", self.displacement_scale_cm.is_some(), &roof_tasks),

@@ -7,7 +7,8 @@
 //!
 //! - **Action**: `Box(−1, 1, (5,), float32)`, the voltages V1…V5 of the cycle, mapped so that
 //!   0 is 0 V, +1 the highest and −1 the lowest command voltage (`+500 V` and `−1500 V` for the
-//!   default robot).
+//!   default robot); with `action_mode = "gait_fraction"` each entry is instead the fraction
+//!   `(a + 1)/2` of the tallest forward arch's voltage of its actuator (see [`ActionMode`]).
 //! - **Observation** (float32, every entry bounded): the roof's safety line sampled at
 //!   `roof_samples` (24) points from the back end to `lookahead` (0.5) robot lengths ahead of
 //!   the front end, as heights above the ground in cm clipped to [0, 3] (3 = no roof); the
@@ -62,6 +63,32 @@ pub struct RoofCrawl {
     last_delta: Option<f64>,
     /// The most arched sub-step of the last cycle (voltages, back-end x), for pictures.
     arched: (Vec<f64>, f64),
+    action_mode: ActionMode,
+}
+
+/// What a `RoofCrawl` action means (option `action_mode`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ActionMode {
+    /// `"voltage"` (default): each entry is a voltage, 0 → 0 V, ±1 → the command limits.
+    Voltage,
+    /// `"gait_fraction"`: each entry `a` sets the fraction `(a + 1)/2` of the tallest forward
+    /// arch's voltage of its actuator (the highest command voltage on the outer four, the
+    /// lowest on the middle one): −1 lies flat, +1 is the tallest arch, 0 half of it. Every
+    /// action is a forward gait, which is an easy start for exploration.
+    GaitFraction,
+}
+
+impl ActionMode {
+    /// The mode an option names (default `Voltage`).
+    pub fn from_option(option: Option<&str>) -> Result<ActionMode> {
+        match option {
+            None | Some("voltage") => Ok(ActionMode::Voltage),
+            Some("gait_fraction") => Ok(ActionMode::GaitFraction),
+            Some(other) => {
+                Err(Error::invalid("option 'action_mode'", format!("'{other}' is not one of voltage, gait_fraction")))
+            }
+        }
+    }
 }
 
 impl RoofCrawl {
@@ -103,6 +130,7 @@ impl RoofCrawl {
             last_displacement: 0.0,
             last_delta: None,
             arched: (vec![0.0; n], 0.0),
+            action_mode: ActionMode::from_option(config.action_mode.as_deref())?,
         })
     }
 
@@ -182,7 +210,19 @@ impl Task for RoofCrawl {
     }
 
     fn step(&mut self, voltages: &[f64], obs: &mut [f32]) -> Result<StepOutcome> {
-        let [v1, v2, v3, v4, v5] = [voltages[0], voltages[1], voltages[2], voltages[3], voltages[4]];
+        let limits = self.voltage_limits();
+        let mut v = [0.0; 5];
+        for (k, (dst, &src)) in v.iter_mut().zip(voltages).enumerate() {
+            *dst = match self.action_mode {
+                ActionMode::Voltage => src,
+                // The action's fraction (a + 1)/2 of the tallest forward arch's voltage.
+                ActionMode::GaitFraction => {
+                    let full = if k == 2 { limits.min } else { limits.max };
+                    full * 0.5 * (action_of(&limits, src) + 1.0)
+                }
+            };
+        }
+        let [v1, v2, v3, v4, v5] = v;
         let states = [
             [0.0; 5],
             [v1, 0.0, 0.0, 0.0, 0.0],
@@ -203,7 +243,6 @@ impl Task for RoofCrawl {
                 arched.1 = rec.back_x;
             }
         })?;
-        let limits = self.voltage_limits();
         for (a, &v) in self.previous_action.iter_mut().zip(voltages) {
             *a = action_of(&limits, v);
         }
