@@ -2,11 +2,13 @@
 # inchworm's one entry point. On a fresh machine with Rust and Python 3.11 it installs what it needs.
 #
 #   ./run.sh          the main job: solve the paper's arches, crawl in the open and under the paper's
-#                     step roof, write the reports and pictures to out/ (embedded default robot)
+#                     step roof, diagnose synthetic measurements with a hidden effect, compare the
+#                     scripted gaits and a short PPO run (builds the Python package into the venv);
+#                     reports and pictures in out/ (embedded default robot)
 #   ./run.sh test     every test: Rust (unit, closed-form, reference.json, CLI, environments),
 #                     then the Python package built into a venv and its tests (gymnasium and
 #                     SB3 checkers, SyncVectorEnv parity, SB3 adapter)
-#   ./run.sh bench    the criterion benchmarks of the solver and the crawl simulator
+#   ./run.sh bench    the criterion benchmarks of the solver, the crawl simulator and the diagnosis
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -34,7 +36,18 @@ main_job() {
     "$cli" crawl --voltages 300,232,-1160,232,300 --cycles 8 --roof scenarios/roofs/paper_step.toml \
         --start-x-cm 30 --svg "$OUT/crawl_step_roof.svg"
     echo
-    echo "Reports and pictures are in $OUT/."
+    echo "== Model vs measurement: synthetic measurements with a hidden effect (precurvature), diagnosed"
+    "$cli" synth --effect precurvature:kappa0_per_m=0.3 --noise-mm 0.3 --shots 60 --seed 7 --out "$OUT/data"
+    "$cli" diagnose "$OUT/data/train.csv" --test "$OUT/data/test.csv" --json "$OUT/diagnosis.json" \
+        --report "$OUT/diagnosis"
+    echo
+    echo "== Reinforcement learning: the scripted gaits on the paper's step roof, then a short PPO run"
+    python_env
+    "$VENV/bin/python" baselines/evaluate.py --course paper_step --episodes 1 --substeps 4 --out "$OUT/paper_step"
+    "$VENV/bin/python" baselines/train_sb3.py --algo ppo --timesteps 20000 --substeps 4 --eval-episodes 10 \
+        --out "$OUT/ppo"
+    echo
+    echo "Reports and pictures are in $OUT/ (diagnosis/index.html, ppo/learning_curve.png, ppo/evaluation.md)."
 }
 
 rust_tests() {
@@ -70,7 +83,7 @@ case "${1:-main}" in
         rust_tests
         python_tests
         ;;
-    bench) cargo bench --locked -p inchworm --no-default-features --bench solver --bench crawl ;;
+    bench) cargo bench --locked -p inchworm --no-default-features --bench solver --bench crawl --bench diagnose ;;
     *)
         echo "usage: ./run.sh [main|test|bench]" >&2
         exit 2
