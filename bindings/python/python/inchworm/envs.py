@@ -158,7 +158,10 @@ class RoofCrawlEnv(InchwormEnv):
     friction anchoring re-evaluated at each — with the arch voltages the action sets.
 
     - **Action**: ``Box(-1, 1, (5,), float32)``, V1…V5 of the cycle; 0 is 0 V, +1 the highest
-      and −1 the lowest command voltage (+500 V and −1500 V for the default robot).
+      and −1 the lowest command voltage (+500 V and −1500 V for the default robot). With
+      ``action_mode="gait_fraction"`` each entry ``a`` is instead the fraction ``(a + 1)/2`` of
+      the tallest forward arch's voltage of its actuator (−1 flat, +1 the tallest arch): every
+      action is a forward gait, an easier start for exploration.
     - **Observation** (float32, bounded): the roof's safety line at ``roof_samples`` (24) points
       from the back end to ``lookahead`` (0.5) robot lengths ahead of the front end, each the
       lowest height over its cell, in cm clipped to [0, 3] (3 = no roof); the previous action (5); the last cycle's
