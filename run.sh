@@ -44,8 +44,8 @@ main_job() {
     echo "== Reinforcement learning: the scripted gaits on the paper's step roof, then a short PPO run"
     python_env
     "$VENV/bin/python" baselines/evaluate.py --course paper_step --episodes 1 --substeps 4 --out "$OUT/paper_step"
-    "$VENV/bin/python" baselines/train_sb3.py --algo ppo --timesteps 20000 --substeps 4 --eval-episodes 10 \
-        --out "$OUT/ppo"
+    "$VENV/bin/python" baselines/train_sb3.py --algo ppo --timesteps 50000 --substeps 4 --action-mode gait_fraction \
+        --eval-episodes 10 --out "$OUT/ppo"
     echo
     echo "Reports and pictures are in $OUT/ (diagnosis/index.html, ppo/learning_curve.png, ppo/evaluation.md)."
 }
