@@ -1,0 +1,185 @@
+//! Where the iteration of [`super::solve`] begins: the horizontal gauge, a warm start from a
+//! previous shape (and whether its contact set is plausible), the flat start with penalty
+//! springs, and the small-slope start.
+
+use super::{Node, Solve};
+use crate::beam::{ShapeProblem, ShapeSolver, Side, SolverOptions};
+use crate::elastica::shape::{ElasticaShape, NodeStatus};
+use crate::elastica::system::State;
+
+impl Solve<'_> {
+    /// Horizontal positions from the current angles, and the ground under them.
+    pub(super) fn horizontal(&mut self) {
+        let m = self.mesh;
+        self.x[0] = 0.0;
+        for e in 0..m.elements.len() {
+            self.x[e + 1] = self.x[e] + m.elements[e].h * self.state.theta[e].cos();
+        }
+        if let Some(g) = self.ground {
+            for j in 0..m.nodes() {
+                let (h, slope) = g.eval(if g.is_flat() { 0.0 } else { self.x[j] });
+                self.at.height[j] = h;
+                self.at.angle[j] = slope.atan();
+            }
+        }
+    }
+
+    /// Starts from a previous solution: its iterate and contact state as they are on the
+    /// same mesh; interpolated, with its contacts put on the nearest nodes, on another.
+    pub(super) fn start_warm(&mut self, w: &ElasticaShape) {
+        let m = self.mesh;
+        let (n, ne) = (m.nodes(), m.elements.len());
+        for sp in &m.supports {
+            self.nodes[sp.node] = Node::Support;
+        }
+        let same = m.same_nodes(&w.s);
+        if same {
+            self.state = w.state.clone();
+        } else {
+            // Segment angles at the new midpoints, heights at the new nodes.
+            self.state.theta = (0..ne).map(|e| w.angle(0.5 * (m.s[e] + m.s[e + 1]))).collect();
+            self.state.y = m.s.iter().map(|&s| w.height(s)).collect();
+            self.state.shear = (0..ne).map(|e| w.shear_at(0.5 * (m.s[e] + m.s[e + 1]))).collect();
+            self.state.vertex = vec![None; n];
+        }
+        self.horizontal();
+        if self.ground.is_none() {
+            self.state.vertex.iter_mut().for_each(|v| *v = None);
+            return;
+        }
+        if same {
+            for j in 0..n {
+                if self.nodes[j] == Node::Support {
+                    self.state.vertex[j] = None;
+                    continue;
+                }
+                self.nodes[j] = match w.status[j] {
+                    NodeStatus::Contact => Node::Hard,
+                    NodeStatus::Vertex if self.state.vertex[j].is_some() => Node::Vertex,
+                    _ => Node::Free,
+                };
+                if self.nodes[j] != Node::Vertex {
+                    self.state.vertex[j] = None;
+                }
+            }
+        } else {
+            let force_at =
+                |s: f64| w.reactions.iter().filter(|r| r.ground && (r.s - s).abs() < 1e-12).map(|r| r.force).sum();
+            let seeds: Vec<(f64, f64, f64)> = w.contacts.iter().map(|&(a, b)| (a, b, force_at(a))).collect();
+            self.seed_contacts(&seeds);
+        }
+    }
+
+    /// Whether the warm start's contact set is close to the small-slope one (they differ on
+    /// at most a few nodes). When it is not, the small-slope start is the better one: a
+    /// contact zone that must shrink a lot is released only a few nodes per iteration, and a
+    /// zone that must become a tangent point is degenerate on a flat warm iterate, while the
+    /// small-slope zones are within a node or two of the exact ones.
+    pub(super) fn warm_contacts_plausible(&mut self, problem: &ShapeProblem) -> bool {
+        if self.ground.is_none() {
+            return true;
+        }
+        let Ok(mut solver) = ShapeSolver::new(SolverOptions::default()) else { return true };
+        let Ok(shape) = solver.solve(problem) else { return true };
+        let seeds: Vec<(f64, f64, f64)> =
+            shape.contacts().iter().filter(|c| c.side == Side::Ground).map(|c| (c.start, c.end, c.force)).collect();
+        let (warm_nodes, warm_vertex) = (self.nodes.clone(), self.state.vertex.clone());
+        for node in self.nodes.iter_mut().filter(|n| **n != Node::Support) {
+            *node = Node::Free;
+        }
+        self.seed_contacts(&seeds);
+        let held = |n: &Node| matches!(n, Node::Hard | Node::Vertex);
+        let differ = warm_nodes.iter().zip(&self.nodes).filter(|(a, b)| held(a) != held(b)).count();
+        self.nodes = warm_nodes;
+        self.state.vertex = warm_vertex;
+        differ <= 4
+    }
+
+    /// Contacts `(start, end, force)` onto the mesh: zones as held nodes, points as
+    /// tangent-point contacts on the nearest interior node.
+    pub(super) fn seed_contacts(&mut self, contacts: &[(f64, f64, f64)]) {
+        let m = self.mesh;
+        let n = m.nodes();
+        let tol = 1e-9 * m.s[n - 1];
+        for &(start, end, force) in contacts {
+            let first = m.s.partition_point(|&s| s < start - tol);
+            let last = m.s.partition_point(|&s| s <= end + tol);
+            if last > first + 1 {
+                for j in first..last {
+                    if self.nodes[j] != Node::Support {
+                        self.nodes[j] = Node::Hard;
+                    }
+                }
+            } else {
+                let j = m.nearest(0.5 * (start + end));
+                if self.nodes[j] != Node::Support {
+                    let inner = j > 0 && j + 1 < n;
+                    self.nodes[j] = if inner { Node::Vertex } else { Node::Hard };
+                    self.state.vertex[j] = if inner { Some(force.max(0.0)) } else { None };
+                }
+            }
+        }
+    }
+
+    /// The flat start: straight on the ground (or, with no ground, the stress-free shape
+    /// of the unloaded rod), every node on a penalty spring.
+    pub(super) fn start_flat(&mut self) {
+        let m = self.mesh;
+        let (n, ne) = (m.nodes(), m.elements.len());
+        for sp in &m.supports {
+            self.nodes[sp.node] = Node::Support;
+        }
+        self.state = State { theta: vec![0.0; ne], y: vec![0.0; n], shear: vec![0.0; ne], vertex: vec![None; n] };
+        if let Some(t0) = self.gauge {
+            let mut t = t0;
+            for e in 0..ne {
+                if e > 0 {
+                    let nd = &m.dual[e];
+                    t += nd.moment / nd.stiffness * nd.length;
+                }
+                self.state.theta[e] = t;
+                self.state.y[e + 1] = self.state.y[e] + m.elements[e].h * t.sin();
+            }
+        }
+        self.horizontal();
+        if self.ground.is_some() {
+            for j in 0..n {
+                self.state.y[j] = self.at.height[j];
+                if self.nodes[j] != Node::Support {
+                    self.nodes[j] = Node::Spring;
+                }
+            }
+        }
+        for sp in &m.supports {
+            self.state.y[sp.node] = sp.height;
+        }
+    }
+
+    /// Starts from the small-slope solution: heights, `θ = asin w'`, and its contacts
+    /// (zones as held nodes, points as tangent-point contacts on the nearest node). Returns
+    /// false, leaving the flat start in place, if the small-slope solve fails.
+    pub(super) fn start_small_slope(&mut self, problem: &ShapeProblem) -> bool {
+        let m = self.mesh;
+        let (n, ne) = (m.nodes(), m.elements.len());
+        let Ok(mut solver) = ShapeSolver::new(SolverOptions::default()) else { return false };
+        let Ok(shape) = solver.solve(problem) else { return false };
+        for e in 0..ne {
+            let slope = shape.slope(0.5 * (m.s[e] + m.s[e + 1]));
+            if !slope.is_finite() {
+                return false;
+            }
+            self.state.theta[e] = slope.clamp(-1.0, 1.0).asin();
+        }
+        for j in 0..n {
+            if self.nodes[j] != Node::Support {
+                self.state.y[j] = shape.height(m.s[j]);
+                self.nodes[j] = Node::Free;
+            }
+        }
+        let seeds: Vec<(f64, f64, f64)> =
+            shape.contacts().iter().filter(|c| c.side == Side::Ground).map(|c| (c.start, c.end, c.force)).collect();
+        self.seed_contacts(&seeds);
+        self.horizontal();
+        true
+    }
+}
