@@ -22,10 +22,11 @@ const CASES: &[&str] = &[
     "camera:tilt_rad=0.005,scale=0.02",
     "drift:gain_per_hour=0.2",
     "large_deflection:blend=1",
+    "adhesion:energy_j_per_m2=0.02",
 ];
 
 /// Effects whose synthetic case is not run yet, and why (reported, not hidden).
-const NOT_YET: &[(&str, &str)] = &[("adhesion", "needs the solver's lift-off couple")];
+const NOT_YET: &[(&str, &str)] = &[];
 
 fn run(spec: Option<&str>, seed: u64) -> Diagnosis {
     let robot = Robot::default_robot();

@@ -4,12 +4,15 @@
 //! At the exact solution: nothing dips into an obstacle; every reaction pushes; a contact
 //! point curves away from the obstacle (`w'' ≥ g''`); a beam tip does not turn into it; a
 //! flat zone carries no couple inside, at its edges or at a free end; and no zone straddles a
-//! jump in `EI κ`. Each violation maps to one change of the structure, applied one at a time
-//! by the solver (most severe first) and followed by a new Newton placement.
+//! jump in `EI κ`. On an adhesive ground ([`super::peel`]) edges carry the peel couple, free
+//! ends hold couples up to it and points curve away by at least the peel curvature. Each
+//! violation maps to one change of the structure, applied one at a time by the solver (most
+//! severe first) and followed by a new Newton placement.
 
 use super::features::{Feature, FeatureNodes, Structure};
 use super::mesh::{Node, NodeContact, Side};
 use super::newton::bend_at;
+use super::peel::Peel;
 use super::problem::ShapeProblem;
 use super::system::System;
 use super::tolerances::Tolerances;
@@ -71,7 +74,8 @@ fn penetration(nodes: &[Node], system: &System, e: usize, side: Side, allowed: f
 }
 
 /// Finds every violated condition of the solved state; `jumps` are the arc lengths where
-/// `EI κ` jumps. Violations are pushed to `out`, most severe first.
+/// `EI κ` jumps, `peel` the ground's lift-off condition. Violations are pushed to `out`,
+/// most severe first.
 #[allow(clippy::too_many_arguments)]
 pub fn violations(
     problem: &ShapeProblem,
@@ -81,6 +85,7 @@ pub fn violations(
     system: &System,
     tol: &Tolerances,
     jumps: &[f64],
+    peel: Peel,
     out: &mut Vec<Violation>,
 ) {
     out.clear();
@@ -126,19 +131,31 @@ pub fn violations(
                 // stretch that shrinks with the cube of w'': the true contact is a zone, but
                 // one that matters only where the dip is deeper than the height tolerance.
                 let bend = 0.5 * (bend_at(nodes, system, i - 1, i, side) + bend_at(nodes, system, i, i, side));
+                let mut flatten = None;
                 if side == Side::Ground && bend < 0.0 {
                     let depth = [i - 1, i]
                         .into_iter()
                         .filter_map(|e| penetration(nodes, system, e, side, tol.height))
                         .fold(0.0, |m: f64, (_, d)| m.max(d));
                     if depth > tol.height {
-                        let h_near = system.elements[i - 1].h.min(system.elements[i].h);
-                        let half = tol.merge_gap.min(0.25 * h_near).min(s).min(l - s);
-                        out.push(Violation {
-                            severity: depth / tol.height,
-                            change: Change::Flatten { index: fi, half },
-                        });
+                        flatten = Some(depth / tol.height);
                     }
+                }
+                // On an adhesive ground a point curving away by less than the peel curvature
+                // lies down into a short zone, whose edges peel at exactly that curvature;
+                // resolved where the missing couple would lift the beam by a feature height.
+                if flatten.is_none() && side == Side::Ground && !peel.is_off() {
+                    let el = &system.elements[i];
+                    let deficit = (el.ei * (peel.curvature(el.ei) - bend)).max(0.0);
+                    let height = deficit * deficit / (24.0 * el.q.max(1e-300) * el.ei);
+                    if height > tol.feature_height {
+                        flatten = Some(height / tol.feature_height);
+                    }
+                }
+                if let Some(severity) = flatten {
+                    let h_near = system.elements[i - 1].h.min(system.elements[i].h);
+                    let half = tol.merge_gap.min(0.25 * h_near).min(s).min(l - s);
+                    out.push(Violation { severity, change: Change::Flatten { index: fi, half } });
                 }
             }
             Feature::Zone { start, end: zone_end } => {
@@ -152,6 +169,11 @@ pub fn violations(
                         let c = problem.cells[problem.cell_at(j - tol.min_gap)];
                         let d = problem.cells[problem.cell_at(j + tol.min_gap)];
                         let couple = d.stiffness * d.curvature - c.stiffness * c.curvature;
+                        // An adhesive ground holds a small jump flat (the force pair pulls
+                        // on it); the zone's edges still stop at the jump.
+                        if couple.abs() <= peel.held_jump(c.stiffness.min(d.stiffness)) {
+                            continue;
+                        }
                         let q = c.load.max(d.load).max(1e-300);
                         // The lift it causes is about C² / (96 q EI) high.
                         let height = couple * couple / (96.0 * q * c.stiffness.min(d.stiffness));
@@ -177,6 +199,12 @@ pub fn violations(
                 // Reactions of the zone's nodes must push; its free-end couple must vanish.
                 for k in first..=end {
                     let push = system.reaction(2 * k);
+                    // On an adhesive ground an edge may pull on the beam (the force at the
+                    // tip of the peel front); only its couple decides, below.
+                    let edge = (k == first && first > 0) || (k == end && end < last);
+                    if edge && !peel.is_off() {
+                        continue;
+                    }
                     if push < -tol.force {
                         let s = nodes[k].s;
                         let half = (0.5 * tol.merge_gap).max(0.25 * zone_len.min(4.0 * tol.merge_gap));
@@ -188,11 +216,29 @@ pub fn violations(
                 }
                 for (k, inward) in [(first, 1.0), (end, -1.0)] {
                     let free_end = (k == 0 && inward > 0.0) || (k == last && inward < 0.0);
-                    let couple = system.reaction(2 * k + 1);
+                    let mut couple = system.reaction(2 * k + 1);
+                    let s = nodes[k].s;
+                    if !peel.is_off() {
+                        // The couple beyond what an adhesive ground holds: at a free end or a
+                        // jump the part it does not hold, at a lift-off edge the residual
+                        // from the peel couple.
+                        let beside = |e: Option<usize>| e.and_then(|e| system.elements.get(e)).map(|d| d.ei);
+                        let (zone_side, lifted_side) =
+                            if inward > 0.0 { (Some(k), k.checked_sub(1)) } else { (k.checked_sub(1), Some(k)) };
+                        let ei = beside(if free_end { zone_side } else { lifted_side }).unwrap_or(f64::NAN);
+                        let at_jump = jumps.iter().any(|&j| (j - s).abs() <= tol.min_gap);
+                        couple = if free_end || at_jump {
+                            peel.excess(couple, inward, ei)
+                        } else {
+                            couple - inward * peel.couple(ei)
+                        };
+                        if couple.is_nan() {
+                            continue;
+                        }
+                    }
                     if couple.abs() <= tol.couple {
                         continue;
                     }
-                    let s = nodes[k].s;
                     let zone_el = &system.elements[if inward > 0.0 { k } else { k - 1 }];
                     let q = zone_el.q.max(1e-300);
                     // Height of the hump or curl that resolving the couple would give.

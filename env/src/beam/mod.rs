@@ -12,6 +12,7 @@ pub mod features;
 pub mod mesh;
 pub mod newton;
 pub mod obstacle;
+pub mod peel;
 pub mod problem;
 pub mod sensitivity;
 pub mod shape;

@@ -2,7 +2,8 @@
 //!
 //! Unknowns are the positions of the interior contact points and of the zone edges away from
 //! the beam ends. Residuals: a point's slope mismatch `F = w' − g'` (zero at a tangent point)
-//! and an edge's couple `C` (zero where the beam lifts off smoothly).
+//! and an edge's couple `C` less the couple an adhesive ground makes it carry (zero where
+//! the beam lifts off smoothly, `±√(2 γ EI)` where it peels: [`super::peel`]).
 //!
 //! Moving a pinned point by `dp` moves its reaction `R`: a couple `R dp` on the beam there;
 //! the point's own slope also changes by `(w'' − g'') dp`. Moving a zone edge by `dq` clamps
@@ -18,6 +19,7 @@
 
 use super::features::{Feature, FeatureNodes, Structure};
 use super::mesh::Node;
+use super::peel::Peel;
 use super::system::System;
 use super::tolerances::Tolerances;
 use crate::math::dense;
@@ -42,8 +44,11 @@ pub struct Unknown {
     pub which: Which,
     /// Its node in the current mesh.
     pub node: usize,
-    /// Residual: slope mismatch (points, rad) or couple (edges, N·m).
+    /// Residual: slope mismatch (points, rad) or couple less [`Unknown::target`] (edges, N·m).
     pub residual: f64,
+    /// The couple an edge carries at equilibrium: the adhesion's peel couple, positive at a
+    /// zone start, negative at its end (N·m; 0 for points and without adhesion).
+    pub target: f64,
     /// Residual over its tolerance.
     pub scaled: f64,
     /// Point reaction, upward (N).
@@ -92,7 +97,8 @@ pub fn bend_at(nodes: &[Node], system: &System, e: usize, node: usize, side: sup
 
 impl Newton {
     /// Collects the unknowns and residuals of the solved state; returns the largest scaled
-    /// residual (≤ 1 means converged).
+    /// residual (≤ 1 means converged). `peel` is the ground's lift-off condition.
+    #[allow(clippy::too_many_arguments)]
     pub fn evaluate(
         &mut self,
         structure: &Structure,
@@ -101,6 +107,7 @@ impl Newton {
         system: &System,
         tol: &Tolerances,
         jumps: &[f64],
+        peel: Peel,
     ) -> f64 {
         self.unknowns.clear();
         self.projection_first.clear();
@@ -123,6 +130,7 @@ impl Newton {
                         node: i,
                         residual,
                         scaled: residual.abs() / reach / tol.position,
+                        target: 0.0,
                         reaction: system.reaction(2 * i),
                         bend,
                         stiffness: 0.0,
@@ -135,10 +143,12 @@ impl Newton {
                         if at_end {
                             continue;
                         }
-                        let residual = system.reaction(2 * i + 1);
+                        let inward = if which == Which::Start { 1.0 } else { -1.0 };
+                        let target =
+                            if peel.is_off() { 0.0 } else { inward * peel.couple(system.elements[lifted_el].ei) };
+                        let residual = system.reaction(2 * i + 1) - target;
                         // An edge held at a jump in EIκ by a couple pushing it outward cannot
                         // move: that couple is a matter for the structure, not for Newton.
-                        let inward = if which == Which::Start { 1.0 } else { -1.0 };
                         let at_jump = jumps.iter().any(|&j| (j - nodes[i].s).abs() <= tol.min_gap);
                         if at_jump && residual * inward < 0.0 {
                             continue;
@@ -152,6 +162,7 @@ impl Newton {
                             node: i,
                             residual,
                             scaled: 0.0,
+                            target,
                             reaction,
                             bend,
                             stiffness: f64::NAN,

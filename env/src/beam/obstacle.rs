@@ -6,6 +6,9 @@
 //! *between* mesh nodes exactly. A corner (a roof step) is represented by a short smooth
 //! transition of chosen width. Callers that know the obstacle in world coordinates `x`
 //! (the simulator) map it onto `s` with the robot's current horizontal layout.
+//!
+//! The ground may also hold the beam with an adhesion energy per unit length of contact
+//! ([`ObstacleProfile::with_adhesion`]); the solver then peels lift-off edges against it.
 
 use crate::error::{finite, Error, Result};
 
@@ -15,13 +18,15 @@ pub struct ObstacleProfile {
     knots: Vec<f64>,
     values: Vec<f64>,
     slopes: Vec<f64>,
+    /// Adhesion energy per unit length of beam in contact (J/m = N): w·b.
+    adhesion: f64,
 }
 
 impl ObstacleProfile {
     /// A constant height (a flat floor at `height` metres).
     pub fn flat(height: f64) -> Result<Self> {
         finite("obstacle height", height)?;
-        Ok(Self { knots: vec![], values: vec![height], slopes: vec![0.0] })
+        Ok(Self { knots: vec![], values: vec![height], slopes: vec![0.0], adhesion: 0.0 })
     }
 
     /// A profile through `(knots[i], values[i])` with the given slopes at the knots.
@@ -49,7 +54,7 @@ impl ObstacleProfile {
                 ));
             }
         }
-        Ok(Self { knots, values, slopes })
+        Ok(Self { knots, values, slopes, adhesion: 0.0 })
     }
 
     /// A smooth profile through sampled heights, with slopes from a shape-preserving
@@ -78,6 +83,27 @@ impl ObstacleProfile {
             };
         }
         Self::from_hermite(knots, values, slopes)
+    }
+
+    /// The same profile holding the beam with adhesion energy `energy_per_length` (J/m: the
+    /// adhesion energy per area w times the strip width b). Peeling the beam off at a
+    /// lift-off edge then takes a couple `√(2 w b EI)` there. Only the ground's adhesion is
+    /// used (a roof carries no flat zones). Errors on a negative or non-finite value.
+    pub fn with_adhesion(mut self, energy_per_length: f64) -> Result<Self> {
+        finite("obstacle adhesion energy", energy_per_length)?;
+        if energy_per_length < 0.0 {
+            return Err(Error::invalid(
+                "obstacle adhesion energy",
+                format!("{energy_per_length} J/m must not be negative"),
+            ));
+        }
+        self.adhesion = energy_per_length;
+        Ok(self)
+    }
+
+    /// Adhesion energy per unit length of contact (J/m); 0 for a non-sticky surface.
+    pub fn adhesion(&self) -> f64 {
+        self.adhesion
     }
 
     /// Knot positions (where the cubic pieces join); empty for a flat profile.

@@ -6,9 +6,9 @@
 //! contacts also move, though: a contact point must stay tangent, and moving it moves its
 //! reaction, a couple `R dp` that changes the shape at first order. So the contact positions'
 //! own rates `p'` solve `J p' = −∂r/∂p` with the placement Jacobian `J` of the residuals `r`
-//! (tangency at points, couples at zone edges), and their responses are added. (A zone edge
-//! moving changes the shape only at second order, since `w'' = g''` there; the formula
-//! includes it anyway.)
+//! (tangency at points, couples at zone edges, less an adhesive ground's peel couple), and
+//! their responses are added. (Without adhesion a zone edge moving changes the shape only at
+//! second order, since `w'' = g''` there; the formula includes it anyway.)
 
 use super::element;
 use super::shape::Shape;
@@ -92,8 +92,16 @@ impl ShapeSolver {
             let j = jac.jacobian(system).to_vec();
             let mut rate: Vec<f64> = (0..m)
                 .map(|i| {
-                    let theta = 2 * newton.unknowns[i].node + 1;
-                    -newton.residual_change(i, system, &out.nodal, b[theta])
+                    let u = newton.unknowns[i];
+                    let theta = 2 * u.node + 1;
+                    let mut rate = -newton.residual_change(i, system, &out.nodal, b[theta]);
+                    // A peel couple √(2γEI) moves with the lifted side's stiffness.
+                    if u.target != 0.0 {
+                        let lifted = if u.which == super::newton::Which::Start { u.node - 1 } else { u.node };
+                        let d = &shape.elements[lifted];
+                        rate += u.target * at(&p.stiffness, d.cell) / (2.0 * d.ei);
+                    }
+                    rate
                 })
                 .collect();
             let mut a = j.clone();

@@ -16,6 +16,7 @@ use super::events::{apply, violations, Violation};
 use super::features::{build_mesh, structure_of_into, FeatureNodes, MeshScratch, Structure, Visited};
 use super::mesh::{build_base_nodes, Node, NodeContact};
 use super::newton::Newton;
+use super::peel::Peel;
 use super::problem::ShapeProblem;
 use super::shape::{Shape, SolveStats};
 use super::structure::find_structure;
@@ -23,6 +24,7 @@ use super::system::{ContactModel, System};
 use super::tolerances::Tolerances;
 use crate::error::{Error, Result};
 
+mod peeling;
 mod placement;
 
 /// Cold starts try the structure stage on the base mesh and, if the search does not settle
@@ -95,6 +97,8 @@ pub struct ShapeSolver {
     positions: Vec<f64>,
     map: Vec<FeatureNodes>,
     jumps: Vec<f64>,
+    /// The lift-off condition of the current problem's ground.
+    peel: Peel,
     shifts: Vec<f64>,
     violations: Vec<Violation>,
     /// The fixed edges of zones the last Newton step squeezed to their shortest length.
@@ -212,6 +216,7 @@ impl ShapeSolver {
         problem.validate()?;
         let tol = Tolerances::for_problem(problem, self.options.rel_tolerance);
         self.find_jumps(problem, &tol);
+        self.peel = Peel::of(problem);
         self.base_nodes_for(problem, &tol);
         self.factorizations_before = self.system.factorizations;
         Ok(tol)
@@ -222,9 +227,9 @@ impl ShapeSolver {
         shape.is_solved() && !shape.stats().approximate && (shape.length() - problem.length).abs() <= tol.min_gap
     }
 
-    /// The cold search: the structure stage on successively finer meshes, each followed by
-    /// the exact search; the fine-mesh last resort when none settles.
-    fn cold(&mut self, problem: &ShapeProblem, tol: &Tolerances, stats: &mut SolveStats) -> Result<()> {
+    /// The cold search without adhesion: the structure stage on successively finer meshes,
+    /// each followed by the exact search; the fine-mesh last resort when none settles.
+    fn cold_plain(&mut self, problem: &ShapeProblem, tol: &Tolerances, stats: &mut SolveStats) -> Result<()> {
         let mut result = Err(Error::NonConvergence("not started".into()));
         let mut level = 0;
         while result.is_err() && level < COLD_LEVELS {
@@ -244,15 +249,28 @@ impl ShapeSolver {
             result = self.search(problem, tol, &mut structure, stats, self.options.max_structure_changes);
             level += 1;
         }
-        if let Err(e) = result {
-            if self.options.trace {
-                eprintln!("exact search failed ({e}); solving the nodal obstacle problem on a fine mesh");
-            }
-            self.fine_fallback(problem, tol)?;
-            self.newton.unknowns.clear();
-            stats.approximate = true;
-            stats.residual_shift = 0.5 * problem.length / FALLBACK_ELEMENTS;
+        match result {
+            Err(e) => self.last_resort(problem, tol, stats, e),
+            Ok(()) => Ok(()),
         }
+    }
+
+    /// After the exact search failed with `e`: the fine-mesh nodal solution, flagged
+    /// approximate.
+    fn last_resort(
+        &mut self,
+        problem: &ShapeProblem,
+        tol: &Tolerances,
+        stats: &mut SolveStats,
+        e: Error,
+    ) -> Result<()> {
+        if self.options.trace {
+            eprintln!("exact search failed ({e}); solving the nodal obstacle problem on a fine mesh");
+        }
+        self.fine_fallback(problem, tol)?;
+        self.newton.unknowns.clear();
+        stats.approximate = true;
+        stats.residual_shift = 0.5 * problem.length / FALLBACK_ELEMENTS;
         Ok(())
     }
 
@@ -442,6 +460,7 @@ impl ShapeSolver {
                 &self.system,
                 tol,
                 &self.jumps,
+                self.peel,
                 &mut self.violations,
             );
             if !placed && self.violations.is_empty() {

@@ -46,7 +46,7 @@ impl ShapeSolver {
             if self.system.solve(problem, &self.nodes, ContactModel::Clamped).is_err() {
                 return Err(Error::NonConvergence("the contact structure leaves the beam unsupported".into()));
             }
-            let r = self.newton.evaluate(structure, &self.map, &self.nodes, &self.system, tol, &self.jumps);
+            let r = self.newton.evaluate(structure, &self.map, &self.nodes, &self.system, tol, &self.jumps, self.peel);
             if self.options.trace {
                 let us: Vec<String> = self
                     .newton
@@ -69,7 +69,7 @@ impl ShapeSolver {
                 if self.system.solve(problem, &self.nodes, ContactModel::Clamped).is_err() {
                     return Ok(false);
                 }
-                self.newton.evaluate(structure, &self.map, &self.nodes, &self.system, tol, &self.jumps);
+                self.newton.evaluate(structure, &self.map, &self.nodes, &self.system, tol, &self.jumps, self.peel);
             } else if r > previous_residual {
                 return stalled(last_shift, stats);
             } else {
@@ -135,9 +135,12 @@ impl ShapeSolver {
         self.squeezed.clear();
         let shortest = 0.25 * tol.merge_gap;
         for (u, &d) in self.newton.unknowns.iter().zip(shifts) {
-            let shift = d * damp;
+            let mut shift = d * damp;
             if !shift.is_finite() || shift == 0.0 {
                 continue;
+            }
+            if !self.peel.is_off() {
+                shift = peel_closing(structure, u.feature, u.which, d, shift, l);
             }
             let f = &mut structure.features[u.feature];
             match (f, u.which) {
@@ -155,6 +158,11 @@ impl ShapeSolver {
                         if let Some(&j) = self.jumps.iter().rev().find(|&&j| j < *start - tol.min_gap && j >= to) {
                             to = j; // cannot grow across a jump
                         }
+                    } else if !self.peel.is_off() {
+                        // Peeling in, the edge's couple jumps there: it may have to stay.
+                        if let Some(&j) = self.jumps.iter().find(|&&j| j > *start + tol.min_gap && j <= to) {
+                            to = j;
+                        }
                     }
                     moved |= (to - *start).abs() > 0.0;
                     *start = to;
@@ -166,6 +174,10 @@ impl ShapeSolver {
                     let mut to = (*end + shift).max(*start + shortest).min(l);
                     if shift > 0.0 {
                         if let Some(&j) = self.jumps.iter().find(|&&j| j > *end + tol.min_gap && j <= to) {
+                            to = j;
+                        }
+                    } else if !self.peel.is_off() {
+                        if let Some(&j) = self.jumps.iter().rev().find(|&&j| j < *end - tol.min_gap && j >= to) {
                             to = j;
                         }
                     }
@@ -207,6 +219,36 @@ impl ShapeSolver {
             *f = Feature::Point { s, side: crate::beam::mesh::Side::Ground };
         }
         structure.normalize(tol.merge_gap);
+    }
+}
+
+/// On an adhesive ground a lifted stretch can close: a curled end whose couple the adhesion
+/// comes to hold, a hump it pulls down. Newton's full step then carries the edge onto the
+/// beam end or past the neighbouring feature, and the damped steps only creep towards a
+/// solution that does not exist: the edge goes there at once (the features merge, or the
+/// zone reaches the end). Returns the shift to apply instead of `damped`.
+fn peel_closing(structure: &Structure, feature: usize, which: Which, full: f64, damped: f64, length: f64) -> f64 {
+    let f = &structure.features;
+    match which {
+        Which::Start if full < 0.0 => {
+            let limit = feature.checked_sub(1).map_or(0.0, |k| f[k].end());
+            let start = f[feature].start();
+            if start + full <= limit {
+                limit - start
+            } else {
+                damped
+            }
+        }
+        Which::End if full > 0.0 => {
+            let limit = f.get(feature + 1).map_or(length, |g| g.start());
+            let end = f[feature].end();
+            if end + full >= limit {
+                limit - end
+            } else {
+                damped
+            }
+        }
+        _ => damped,
     }
 }
 
