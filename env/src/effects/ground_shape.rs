@@ -54,7 +54,9 @@ impl Effect for GroundShape {
         let dg = |x: f64| a + c * (x - m);
         let values = knots.iter().map(|&x| g(x)).collect();
         let slopes = knots.iter().map(|&x| dg(x)).collect();
-        problem.ground = Some(ObstacleProfile::from_hermite(knots, values, slopes)?);
+        // The floor's stickiness (set by `adhesion`, in either order) carries over.
+        let adhesion = problem.ground.as_ref().map_or(0.0, |g| g.adhesion());
+        problem.ground = Some(ObstacleProfile::from_hermite(knots, values, slopes)?.with_adhesion(adhesion)?);
         Ok(())
     }
 }

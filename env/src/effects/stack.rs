@@ -180,4 +180,21 @@ mod tests {
             assert_eq!(stack.elastica_weight(), 0.0);
         }
     }
+
+    #[test]
+    fn adhesion_survives_a_ground_shape_in_either_order() {
+        let robot = Robot::default_robot();
+        let v = [300.0, 258.0, -1292.0, 258.0, 300.0];
+        for order in [
+            ["adhesion:energy_j_per_m2=0.02", "ground_shape:bowl_per_m=0.03"],
+            ["ground_shape:bowl_per_m=0.03", "adhesion:energy_j_per_m2=0.02"],
+        ] {
+            let stack = EffectStack::new(order.iter().map(|s| AppliedEffect::parse(s).unwrap()).collect());
+            let mut p = robot.problem(&v).unwrap();
+            stack.problem_into(&robot, &v, &ShotContext::default(), &mut p).unwrap();
+            let g = p.ground.as_ref().unwrap();
+            assert!(!g.knots().is_empty(), "{order:?}: the bowl is lost");
+            assert!((g.adhesion() - 0.02 * robot.width).abs() < 1e-15, "{order:?}: adhesion {}", g.adhesion());
+        }
+    }
 }
