@@ -98,6 +98,10 @@ def test_out_of_range_actions_are_clipped_not_rejected():
         ({"course": "no/such/roof.toml"}, "no/such/roof.toml"),
         ({"robot": "no/such/robot.toml"}, "no/such/robot.toml"),
         ({"course": {"length_m": [0.5, 0.1]}}, "length_m"),
+        ({"loss_weight": "heavy"}, "option 'loss_weight'"),
+        ({"effects": [1]}, "option 'effects'"),
+        ({"effects": "creep:per_decade=0.02"}, "creep"),
+        ({"action_mode": "relative"}, "action_mode"),
     ],
 )
 def test_bad_options_are_clear_errors(options, words):

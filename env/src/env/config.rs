@@ -73,6 +73,7 @@ pub struct EnvConfig {
     /// Physical effects acting in the simulator, `name:param=value` or `name:param=lo..hi`
     /// (drawn at every reset: domain randomisation); see [`super::effects_option`]
     /// (RoofCrawl, Gait).
+    #[serde(default, deserialize_with = "one_or_many")]
     pub effects: Option<Vec<String>>,
     /// Sub-steps per quasi-static phase (1–64).
     pub substeps: Option<usize>,
@@ -113,7 +114,18 @@ impl EnvConfig {
     /// Parses a JSON object of options (`{}` for all defaults); errors name the key.
     pub fn from_json(text: &str) -> Result<EnvConfig> {
         let text = if text.trim().is_empty() { "{}" } else { text };
-        serde_json::from_str(text).map_err(|e| Error::invalid("environment options", e.to_string()))
+        serde_json::from_str(text).map_err(|e| {
+            // Name the option whose value is wrong: try the keys one by one.
+            if let Ok(serde_json::Value::Object(map)) = serde_json::from_str::<serde_json::Value>(text) {
+                for (key, value) in map {
+                    let single = serde_json::Value::Object([(key.clone(), value)].into_iter().collect());
+                    if let Err(e) = serde_json::from_value::<EnvConfig>(single) {
+                        return Error::invalid(format!("option '{key}'"), e.to_string());
+                    }
+                }
+            }
+            Error::invalid("environment options", e.to_string())
+        })
     }
 
     /// Errors for options set that `task` does not use.
@@ -155,6 +167,20 @@ impl EnvConfig {
             Some(path) => Robot::from_file(Path::new(path)),
         }
     }
+}
+
+/// A list of strings, or one string as a list of one.
+fn one_or_many<'de, D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Option<Vec<String>>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum OneOrMany {
+        One(String),
+        Many(Vec<String>),
+    }
+    Ok(Option::<OneOrMany>::deserialize(d)?.map(|v| match v {
+        OneOrMany::One(s) => vec![s],
+        OneOrMany::Many(v) => v,
+    }))
 }
 
 /// A positive finite option value, or its default; the error names the option.
@@ -208,6 +234,21 @@ mod tests {
             other => panic!("{other:?}"),
         }
         assert!(EnvConfig::from_json(r#"{"course": {"lenght_m": [0.2, 0.4]}}"#).is_err());
+    }
+
+    #[test]
+    fn wrongly_typed_values_name_their_option() {
+        for (json, key) in [
+            (r#"{"substeps": 4, "loss_weight": "a"}"#, "loss_weight"),
+            (r#"{"effects": [1]}"#, "effects"),
+            (r#"{"action_mode": 3, "course": "open"}"#, "action_mode"),
+        ] {
+            let e = EnvConfig::from_json(json).unwrap_err().to_string();
+            assert!(e.contains(&format!("option '{key}'")), "{json}: {e}");
+        }
+        let one = EnvConfig::from_json(r#"{"effects": "precurvature:kappa0_per_m=0.3"}"#).unwrap();
+        assert_eq!(one.effects, Some(vec!["precurvature:kappa0_per_m=0.3".to_string()]));
+        assert_eq!(EnvConfig::from_json("{}").unwrap().effects, None);
     }
 
     #[test]
