@@ -180,8 +180,10 @@ class RoofCrawlEnv(InchwormEnv):
       roof takes about 620 cycles of a good policy).
     - **Options**: ``course`` (``"procedural"`` (default), ``"open"``, ``"paper_step"``, a roof
       file, or a dict of generator settings), ``robot`` (a robot file), ``effects`` (physical
-      effects of the library, a list or one string, such as ``["precurvature:kappa0_per_m=0.3"]``; a value written
-      ``lo..hi`` is drawn at every reset — domain randomisation), ``substeps`` (8),
+      effects of the library, a list or one string, such as
+      ``["precurvature:kappa0_per_m=0.3"]``; a value written ``lo..hi`` is drawn at every
+      reset — domain randomisation), ``action_mode`` (``"voltage"`` or ``"gait_fraction"``),
+      ``substeps`` (8),
       ``tie`` (0.05), ``margin_mm`` (1), ``roof_samples``, ``lookahead`` and the reward options.
     """
 
