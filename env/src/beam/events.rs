@@ -247,32 +247,25 @@ pub fn violations(
                     {
                         continue;
                     }
+                    // Lift the zone over `a` from the edge inward, leaving a contact point
+                    // at the edge or not.
+                    let cut = |a: f64, point_at: Option<f64>| Violation {
+                        severity: couple.abs() / tol.couple,
+                        change: Change::Cut {
+                            index: fi,
+                            cut_from: s.min(s + inward * a),
+                            cut_to: s.max(s + inward * a),
+                            point_at,
+                        },
+                    };
                     if free_end {
                         if couple * inward > 0.0 {
                             // The end curls up off the ground over √(2|C|/q).
-                            let a = (2.0 * couple.abs() / q).sqrt().min(zone_len);
-                            out.push(Violation {
-                                severity: couple.abs() / tol.couple,
-                                change: Change::Cut {
-                                    index: fi,
-                                    cut_from: s.min(s + inward * a),
-                                    cut_to: s.max(s + inward * a),
-                                    point_at: None,
-                                },
-                            });
+                            out.push(cut((2.0 * couple.abs() / q).sqrt().min(zone_len), None));
                         } else {
                             // The end curls down: it touches by its tip, the zone starts a
                             // floor-beam hump length further in.
-                            let a = (2.0 * (couple.abs() / q).sqrt()).min(zone_len);
-                            out.push(Violation {
-                                severity: couple.abs() / tol.couple,
-                                change: Change::Cut {
-                                    index: fi,
-                                    cut_from: s.min(s + inward * a),
-                                    cut_to: s.max(s + inward * a),
-                                    point_at: Some(s),
-                                },
-                            });
+                            out.push(cut((2.0 * (couple.abs() / q).sqrt()).min(zone_len), Some(s)));
                         }
                         continue;
                     }
@@ -283,16 +276,7 @@ pub fn violations(
                     // for the start edge; outward means the couple's sign opposes `inward`.
                     let outward = couple * inward < 0.0;
                     if at_jump && outward {
-                        let hump = (2.0 * (couple.abs() / q).sqrt()).min(zone_len);
-                        out.push(Violation {
-                            severity: couple.abs() / tol.couple,
-                            change: Change::Cut {
-                                index: fi,
-                                cut_from: s.min(s + inward * hump),
-                                cut_to: s.max(s + inward * hump),
-                                point_at: Some(s),
-                            },
-                        });
+                        out.push(cut((2.0 * (couple.abs() / q).sqrt()).min(zone_len), Some(s)));
                     }
                 }
             }
