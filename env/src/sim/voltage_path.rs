@@ -3,9 +3,17 @@
 //! A warm start settles in a few Newton iterations when the contact structure of the start is
 //! close to the answer's. When the voltages jump (a policy changing its action, a phase
 //! switching actuators), contacts can merge, split or travel far, and the warm search gives
-//! up. Rather than going cold (ten times dearer), the path solver walks the straight voltage
-//! path in halves, each stretch a warm solve from the last, and only goes cold when even
-//! small stretches fail.
+//! up.
+//!
+//! Without adhesion the shape at given voltages is unique (a convex problem), so the route
+//! only decides the cost: the path solver then goes cold at once. Walking the path costs more
+//! on average: its stretches fail about as often as the direct attempt did (each failed warm
+//! search costs some 20 factorisations), and a cold solve costs about 60. On random-action
+//! RoofCrawl steps going cold at once needs about a fifth fewer factorisations.
+//!
+//! With adhesion the equilibrium depends on the history (a peeling front), and the path
+//! solver walks the straight voltage path in halves, each stretch a warm solve from the
+//! last, and only goes cold when even small stretches fail.
 
 use crate::beam::{Shape, ShapeProblem, ShapeSolver, SolverOptions};
 use crate::error::Result;
@@ -22,7 +30,7 @@ pub enum Route {
     Hint,
     /// Warm from the current state.
     Direct,
-    /// In stretches along the voltage path from the current state.
+    /// In stretches along the voltage path from the current state (only with adhesion).
     Path,
     /// From scratch.
     Cold,
@@ -83,6 +91,11 @@ impl PathSolver {
         if self.solver.try_warm(problem, start, out)? {
             return Ok(Route::Direct);
         }
+        if !has_adhesion(problem) {
+            // The unique solution, found cold for less than walking the path costs.
+            self.solver.solve_cold_into(problem, out)?;
+            return Ok(Route::Cold);
+        }
         // Along the path in stretches, halving a stretch that fails, doubling after success.
         self.problem.clone_from(problem);
         self.here.clone_from(start);
@@ -109,4 +122,9 @@ impl PathSolver {
         self.solver.solve_cold_into(problem, out)?;
         Ok(Route::Cold)
     }
+}
+
+/// True when `problem`'s ground is adhesive (its equilibrium then depends on the history).
+fn has_adhesion(problem: &ShapeProblem) -> bool {
+    problem.ground.as_ref().is_some_and(|g| g.adhesion() != 0.0)
 }
