@@ -20,8 +20,10 @@
 //!   usable headroom left unused), `−P − Δy_max/L₀` on a collision.
 //! - **Termination**: a collision with the safety line at any sub-step of the cycle; the back end
 //!   passing the course's finish (success); a failure of the shape solver (`sim_unstable`).
-//! - **Truncation**: at `max_episode_steps` (1000 when made with `gymnasium.make`: the paper's
-//!   step roof takes about 620 cycles of a good policy).
+//! - **Truncation**: at `max_episode_steps` (1000 when made with `gymnasium.make`; the
+//!   roof_profile heuristic finishes procedural courses in 320 cycles on average). The paper's
+//!   step roof is 1.6 m long and the arches that fit under its 0.9 cm part stride about
+//!   0.09 cm, so finishing it takes about 1 800 cycles: pass `max_episode_steps=2000`.
 //! - **Courses**: the seeded procedural generator (default: [`super::roof_world::training_courses`]),
 //!   `"open"`, `"paper_step"`, a roof file, or generator settings (option `course`).
 //! - **Physics**: the robot file (option `robot`) and physical effects of the library, fixed or
