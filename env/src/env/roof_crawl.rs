@@ -23,7 +23,8 @@
 //! - **Truncation**: at `max_episode_steps` (1000 when made with `gymnasium.make`; the
 //!   roof_profile heuristic finishes procedural courses in 320 cycles on average). The paper's
 //!   step roof is 1.6 m long and the arches that fit under its 0.9 cm part stride about
-//!   0.09 cm, so finishing it takes about 1 800 cycles: pass `max_episode_steps=2000`.
+//!   0.09 cm, so finishing it takes 2 164 cycles of roof_profile (2 818 of roof_aware): pass
+//!   `max_episode_steps=3000`.
 //! - **Courses**: the seeded procedural generator (default: [`super::roof_world::training_courses`]),
 //!   `"open"`, `"paper_step"`, a roof file, or generator settings (option `course`).
 //! - **Physics**: the robot file (option `robot`) and physical effects of the library, fixed or

@@ -179,7 +179,8 @@ class RoofCrawlEnv(InchwormEnv):
     - **Truncation**: ``max_episode_steps`` (1000 with ``gymnasium.make``; the roof_profile
       heuristic finishes procedural courses in 320 cycles on average). The paper's step roof is
       1.6 m long and the arches that fit under its 0.9 cm part stride about 0.09 cm, so
-      finishing it takes about 1 800 cycles: pass ``max_episode_steps=2000``.
+      finishing it takes 2 164 cycles of roof_profile (2 818 of roof_aware): pass
+      ``max_episode_steps=3000``.
     - **Options**: ``course`` (``"procedural"`` (default), ``"open"``, ``"paper_step"``, a roof
       file, or a dict of generator settings), ``robot`` (a robot file), ``effects`` (physical
       effects of the library, a list or one string, such as
