@@ -25,7 +25,7 @@
 use super::action::action_of;
 use super::config::{count, EnvConfig, TaskKind};
 use super::effects_option::EffectsOption;
-use super::roof_crawl::{crawl_scene, crawler_for};
+use super::roof_crawl::{crawl_scene, crawler_for, start_episode};
 use super::roof_world::{tallest_arch, CourseSource, CrawlReward, RoofView, ROOF_CLIP_CM};
 use super::snapshot::{CourseState, TaskState};
 use super::spaces::BoxSpace;
@@ -63,9 +63,7 @@ impl GaitTask {
     pub fn new(config: &EnvConfig) -> Result<GaitTask> {
         config.check_applies_to(TaskKind::Gait)?;
         let robot = config.load_robot()?;
-        let effects = EffectsOption::parse(config.effects.as_deref().unwrap_or(&[]))?;
-        let mut crawler = crawler_for(&robot, config)?;
-        crawler.set_effects(effects.fixed());
+        let (crawler, effects) = crawler_for(&robot, config)?;
         let view = RoofView::from_config(config)?;
         let open = CourseSource::Fixed(Course::from_roof(Roof::open()));
         let courses = CourseSource::from_option(config.course.as_ref(), open)?;
@@ -153,11 +151,7 @@ impl Task for GaitTask {
     }
 
     fn reset(&mut self, rng: &mut Rng, obs: &mut [f32]) -> Result<()> {
-        self.course = self.courses.next(rng);
-        if self.effects.is_random() {
-            self.crawler.set_effects(self.effects.draw(rng));
-        }
-        self.crawler.reset(self.course.start_x, None)?;
+        self.course = start_episode(&self.courses, &self.effects, &mut self.crawler, rng)?;
         self.last_back = 0.0;
         self.last_front = 0.0;
         self.phase = 0;

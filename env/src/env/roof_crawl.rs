@@ -105,9 +105,7 @@ impl RoofCrawl {
                 format!("has {} actuators; RoofCrawl's forward gait needs 5", robot.actuator_count()),
             ));
         }
-        let effects = EffectsOption::parse(config.effects.as_deref().unwrap_or(&[]))?;
-        let mut crawler = crawler_for(&robot, config)?;
-        crawler.set_effects(effects.fixed());
+        let (crawler, effects) = crawler_for(&robot, config)?;
         let view = RoofView::from_config(config)?;
         let courses = CourseSource::from_option(config.course.as_ref(), CourseSource::Procedural(training_courses()))?;
         let course = Course::from_roof(Roof::open());
@@ -164,15 +162,35 @@ impl RoofCrawl {
     }
 }
 
-/// The simulator for `robot` with `config`'s sub-steps and tie threshold.
-pub(crate) fn crawler_for(robot: &Robot, config: &EnvConfig) -> Result<Crawler> {
+/// The simulator for `robot` with `config`'s sub-steps, tie threshold and effects (the fixed
+/// values acting; ranged ones are drawn by [`start_episode`]), and the parsed effects.
+pub(crate) fn crawler_for(robot: &Robot, config: &EnvConfig) -> Result<(Crawler, EffectsOption)> {
     let defaults = CrawlOptions::default();
     let options = CrawlOptions {
         substeps: count("substeps", config.substeps, defaults.substeps, 1, 64)?,
         tie: super::config::non_negative("tie", config.tie, defaults.tie)?,
         ..defaults
     };
-    Crawler::new(robot.clone(), options, 0.0)
+    let effects = EffectsOption::parse(config.effects.as_deref().unwrap_or(&[]))?;
+    let mut crawler = Crawler::new(robot.clone(), options, 0.0)?;
+    crawler.set_effects(effects.fixed());
+    Ok((crawler, effects))
+}
+
+/// A new episode of a crawling task: the next course, the episode's effects drawn when some
+/// are ranged, and the robot lying flat at the course's start. Returns the course.
+pub(crate) fn start_episode(
+    courses: &CourseSource,
+    effects: &EffectsOption,
+    crawler: &mut Crawler,
+    rng: &mut Rng,
+) -> Result<Course> {
+    let course = courses.next(rng);
+    if effects.is_random() {
+        crawler.set_effects(effects.draw(rng));
+    }
+    crawler.reset(course.start_x, None)?;
+    Ok(course)
 }
 
 /// A picture of `shape` with its back end at `back_x` under `roof`.
@@ -200,11 +218,7 @@ impl Task for RoofCrawl {
     }
 
     fn reset(&mut self, rng: &mut Rng, obs: &mut [f32]) -> Result<()> {
-        self.course = self.courses.next(rng);
-        if self.effects.is_random() {
-            self.crawler.set_effects(self.effects.draw(rng));
-        }
-        self.crawler.reset(self.course.start_x, None)?;
+        self.course = start_episode(&self.courses, &self.effects, &mut self.crawler, rng)?;
         self.previous_action.iter_mut().for_each(|a| *a = 0.0);
         self.last_displacement = 0.0;
         self.last_delta = None;
