@@ -89,7 +89,17 @@ fn files_are_written() {
         csvg.to_str().unwrap(),
     ]);
     assert!(ok);
-    assert_eq!(std::fs::read_to_string(&ccsv).unwrap().lines().count(), 1 + 5 * 2);
+    // One row per sub-step end (2 per phase), plus the ends of bisected sub-steps where the
+    // contact that sticks switches; every phase ends at fraction 1.
+    let text = std::fs::read_to_string(&ccsv).unwrap();
+    let rows: Vec<Vec<&str>> = text.lines().skip(1).map(|l| l.split(',').collect()).collect();
+    assert!(text.starts_with("cycle,phase,substep,fraction,v1"));
+    assert!(rows.len() >= 5 * 2, "{text}");
+    for phase in 1..=5 {
+        let ends: Vec<&Vec<&str>> = rows.iter().filter(|r| r[1] == phase.to_string() && r[3] == "1").collect();
+        assert_eq!(ends.len(), 1, "phase {phase}: {text}");
+        assert_eq!(ends[0][2], "2");
+    }
     std::fs::remove_dir_all(&dir).ok();
 }
 

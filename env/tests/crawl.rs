@@ -44,6 +44,38 @@ fn displacement_converges_with_substeps() {
     assert!((d8 - d32).abs() < 2e-5, "{d8} vs {d32}");
 }
 
+/// Displacements per cycle of forward gaits of random arch heights, from flat.
+fn random_gait_displacements(substeps: usize, count: usize) -> Vec<f64> {
+    let robot = Robot::default_robot();
+    let limits = robot.limits;
+    let mut rng = inchworm::math::rng::Rng::seed_from_u64(11);
+    let mut c = Crawler::new(robot, CrawlOptions { substeps, ..CrawlOptions::default() }, 0.0).unwrap();
+    (0..count)
+        .map(|_| {
+            let v: Vec<f64> =
+                (0..5).map(|k| rng.range(0.0, 1.0) * if k == 2 { limits.min } else { limits.max }).collect();
+            c.reset(0.0, None).unwrap();
+            c.run_cycle(&Gait::forward(&v).unwrap(), None, |_, _| {}).unwrap().displacement
+        })
+        .collect()
+}
+
+#[test]
+fn switches_of_the_sticking_contact_are_resolved_at_any_substeps() {
+    // Where the contact that sticks switches inside a sub-step, a fixed step blends two
+    // motions and the displacement converges only linearly in the step (median error 13 µm
+    // at 2 sub-steps per phase on these gaits, 0.6 mm mean stride). Bisecting such sub-steps
+    // makes 2 sub-steps agree with 64 to a fraction of a micrometre on most gaits.
+    let (coarse, fine) = (random_gait_displacements(2, 40), random_gait_displacements(64, 40));
+    let mut errors: Vec<f64> = coarse.iter().zip(&fine).map(|(a, b)| (a - b).abs()).collect();
+    errors.sort_by(f64::total_cmp);
+    let (median, p90) = (errors[20], errors[36]);
+    assert!(median < 2e-6, "median |d2 − d64| = {median:e} m");
+    assert!(p90 < 1e-5, "90th percentile |d2 − d64| = {p90:e} m");
+    let mean: f64 = fine.iter().map(|d| d.abs()).sum::<f64>() / fine.len() as f64;
+    assert!(mean > 3e-4, "the gaits do move: {mean:e} m");
+}
+
 #[test]
 fn the_first_cycle_equals_later_ones_from_flat() {
     let g = Gait::forward(&GAIT_V).unwrap();

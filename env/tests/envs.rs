@@ -355,7 +355,7 @@ fn foreign_or_damaged_snapshots_are_refused_and_change_nothing() {
     assert!(e.contains("another task"), "{e}");
     let mut other_options = Env::new(TaskKind::RoofCrawl, &config(r#"{"substeps": 3}"#)).unwrap();
     assert!(other_options.restore(&snap).unwrap_err().to_string().contains("other options"));
-    assert!(crawl.restore(b"hello").unwrap_err().to_string().contains("IWSNAP02"));
+    assert!(crawl.restore(b"hello").unwrap_err().to_string().contains("IWSNAP03"));
     assert!(crawl.restore(&snap[..snap.len() / 2]).unwrap_err().to_string().contains("damaged"));
     let mut flipped = snap.clone();
     for b in flipped.iter_mut().skip(40).step_by(97) {

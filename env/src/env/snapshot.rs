@@ -4,7 +4,7 @@
 //! environment of the same task and options; malformed or foreign bytes are an error that
 //! leaves the environment untouched.
 //!
-//! Format: the 8 bytes `IWSNAP02`, then a bincode encoding of [`EnvSnapshot`].
+//! Format: the 8 bytes `IWSNAP03`, then a bincode encoding of [`EnvSnapshot`].
 
 use crate::beam::Shape;
 use crate::error::{Error, Result};
@@ -15,7 +15,7 @@ use bincode::Options;
 use serde::{Deserialize, Serialize};
 
 /// The leading bytes of a snapshot (format version 1).
-pub const MAGIC: &[u8; 8] = b"IWSNAP02";
+pub const MAGIC: &[u8; 8] = b"IWSNAP03";
 
 /// The largest snapshot decoded (bytes): far above a real one (tens of kB), so damaged
 /// length fields cannot make the decoder allocate without bound.
@@ -139,7 +139,7 @@ impl EnvSnapshot {
     /// Decodes bytes from [`EnvSnapshot::to_bytes`], checking every shape it holds.
     pub fn from_bytes(bytes: &[u8]) -> Result<EnvSnapshot> {
         let body = bytes.strip_prefix(MAGIC.as_slice()).ok_or_else(|| {
-            Error::invalid("snapshot", "does not start with IWSNAP02: not an inchworm environment state")
+            Error::invalid("snapshot", "does not start with IWSNAP03: not an inchworm environment state")
         })?;
         let snap: EnvSnapshot = codec()
             .deserialize(body)
@@ -147,7 +147,11 @@ impl EnvSnapshot {
         match &snap.task {
             TaskState::RoofCrawl { crawler, .. } | TaskState::Gait { crawler, .. } => {
                 check_shape(&crawler.shape)?;
-                crawler.cycle_cache.iter().try_for_each(|(_, s)| check_shape(s))?;
+                crawler
+                    .cycle_cache
+                    .iter()
+                    .chain(crawler.split_cache.iter().flatten())
+                    .try_for_each(|(_, s)| check_shape(s))?;
             }
             TaskState::TargetShape { shape, target_shape, .. } => {
                 check_shape(shape)?;

@@ -80,6 +80,27 @@ pub fn anchor(atoms: &mut [Atom], tie: f64, eps: f64) -> Anchor {
     Anchor { shift: -median.dx, s: median.s, ambiguous: spread > 0.0, spread, group }
 }
 
+/// How much the contact that sticks switches inside a move. `atoms[..old]` carry the
+/// weights of the move's start, the rest those of its end (the same motions, as the
+/// simulator builds them). Returns the distance (m) between the motions the start's weights
+/// alone and the end's alone make stick, when it exceeds `eps`: the most the trapezoid
+/// blend of the two can be off. `None` when both ends anchor the same motion or one end
+/// carries no weight. `scratch` is a reused buffer.
+pub fn switch_jump(atoms: &[Atom], old: usize, eps: f64, scratch: &mut Vec<Atom>) -> Option<f64> {
+    let mut one_end =
+        |start: bool| -> Option<f64> {
+            scratch.clear();
+            scratch.extend(atoms.iter().enumerate().map(|(i, a)| Atom {
+                weight: if (i < old) == start && a.weight > 0.0 { a.weight } else { 0.0 },
+                ..*a
+            }));
+            let total: f64 = scratch.iter().map(|a| a.weight).sum();
+            (total > 0.0).then(|| anchor(scratch, 0.0, eps).shift)
+        };
+    let jump = (one_end(true)? - one_end(false)?).abs();
+    (jump > eps).then_some(jump)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -105,6 +126,26 @@ mod tests {
         // Equal motions are never ambiguous, whatever the weights.
         let mut atoms = vec![Atom { s: 0.01, weight: 0.50, dx: 0.0 }, Atom { s: 0.49, weight: 0.51, dx: 0.0 }];
         assert!(!anchor(&mut atoms, 0.05, 1e-9).ambiguous);
+    }
+
+    #[test]
+    fn a_switch_inside_a_move_is_measured() {
+        // Back group heavier at the start, front group at the end: the blend is off by up
+        // to the difference of their motions.
+        let atoms = [
+            Atom { s: 0.01, weight: 0.6, dx: 1e-3 },
+            Atom { s: 0.49, weight: 0.4, dx: 0.0 },
+            Atom { s: 0.01, weight: 0.2, dx: 1e-3 },
+            Atom { s: 0.49, weight: 0.8, dx: 0.0 },
+        ];
+        let jump = switch_jump(&atoms, 2, 1e-9, &mut Vec::new()).unwrap();
+        assert!((jump - 1e-3).abs() < 1e-15);
+        // The same group heavier at both ends: no switch.
+        let same = [atoms[0], atoms[1], Atom { weight: 0.7, ..atoms[2] }, Atom { weight: 0.3, ..atoms[3] }];
+        assert!(switch_jump(&same, 2, 1e-9, &mut Vec::new()).is_none());
+        // An end without contact weight cannot tell.
+        let lifted = [atoms[0], atoms[1], Atom { weight: 0.0, ..atoms[2] }, Atom { weight: -1.0, ..atoms[3] }];
+        assert!(switch_jump(&lifted, 2, 1e-9, &mut Vec::new()).is_none());
     }
 
     #[test]

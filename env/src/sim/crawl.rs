@@ -6,11 +6,16 @@
 //! `x_back + X(s)`. At each sub-step the shape moves from the previous solution to the new
 //! one; contacts of both (each with half its weight, a trapezoid rule in time) vote through
 //! their friction for the rigid shift that keeps the median contact stuck
-//! ([`super::anchoring`]). Under a roof, the exact clearance of the new shape is checked
+//! ([`super::anchoring`]). Where the contact that sticks switches inside a sub-step (the
+//! weights of its start and of its end make different contacts stick), the trapezoid blend
+//! of the two motions is off by up to their difference, and the error would shrink only
+//! linearly with the step: such a sub-step is bisected until the two ends agree within
+//! 1 µm (at most ten times), so a few sub-steps per phase give the displacement of many.
+//! Under a roof, the exact clearance of the new shape is checked
 //! ([`super::clearance`]). The roof is a constraint to respect, not an obstacle the robot
 //! pushes against: a collision is reported, not simulated.
 
-use super::anchoring::{anchor, Anchor, Atom};
+use super::anchoring::{anchor, switch_jump, Anchor, Atom};
 use super::clearance::shape_clearance;
 use super::gait::Gait;
 use super::roof::{Clearance, Roof, RoofLoss};
@@ -20,6 +25,13 @@ use crate::effects::{AppliedEffect, EffectStack};
 use crate::error::{Error, Result};
 use crate::robot::{FrictionZone, Robot};
 use crate::sim::voltage_path::PathSolver;
+
+/// A sub-step inside which the contact that sticks switches is bisected while the shifts
+/// its two ends' contact weights would choose differ by more than this (m): the error of a
+/// switching move is at most that difference.
+const SWITCH_TOLERANCE: f64 = 1e-6;
+/// Bisections of one sub-step at most (down to 2⁻¹⁰ of it).
+const MAX_REFINEMENT: u32 = 10;
 
 /// Settings of the simulator.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -43,8 +55,11 @@ impl Default for CrawlOptions {
 pub struct StepRecord {
     /// Phase index within the cycle.
     pub phase: usize,
-    /// Sub-step index within the phase (1-based: 1 … substeps).
+    /// Sub-step index within the phase (1-based: 1 … substeps); a bisected sub-step's
+    /// records share it.
     pub substep: usize,
+    /// Fraction of the phase's voltage ramp reached (1 at the phase's end).
+    pub fraction: f64,
     /// Voltages at the end of the sub-step.
     pub voltages: Vec<f64>,
     /// World x of the back end (m).
@@ -114,6 +129,8 @@ pub struct CrawlerState {
     pub shape: Shape,
     /// The last cycle's sub-step shapes (warm starts of the next cycle).
     pub cycle_cache: Vec<(Vec<f64>, Shape)>,
+    /// The last cycle's bisection midpoints, per sub-step.
+    pub split_cache: Vec<Vec<(Vec<f64>, Shape)>>,
     /// Parameters of the physical effects acting (one list per effect of
     /// [`Crawler::effects`]).
     pub effect_params: Vec<Vec<f64>>,
@@ -127,7 +144,6 @@ pub struct Crawler {
     path: PathSolver,
     problem: ShapeProblem,
     shape: Shape,
-    next: Shape,
     voltages: Vec<f64>,
     back_x: f64,
     loads: Vec<ContactLoad>,
@@ -136,8 +152,15 @@ pub struct Crawler {
     /// sub-step warm-starts from its counterpart when that is closer than the previous
     /// sub-step, which it is whenever the gait repeats with similar voltages.
     cycle_cache: Vec<(Vec<f64>, Shape)>,
+    /// Midpoints solved while bisecting each sub-step of the last cycle, in order (warm
+    /// starts, or the very shapes when the gait repeats).
+    split_cache: Vec<Vec<(Vec<f64>, Shape)>>,
     /// Physical effects acting on the robot (none: the plain model).
     effects: EffectStack,
+    /// Shape buffers of sub-step ends and midpoints (reused).
+    spare: Vec<Shape>,
+    /// Scratch of [`switch_jump`].
+    one_end: Vec<Atom>,
 }
 
 impl Crawler {
@@ -158,14 +181,16 @@ impl Crawler {
             options,
             path,
             problem,
-            shape: shape.clone(),
-            next: shape,
+            shape,
             voltages: zeros,
             back_x: 0.0,
             loads: Vec::new(),
             atoms: Vec::new(),
             cycle_cache: Vec::new(),
+            split_cache: Vec::new(),
             effects: EffectStack::default(),
+            spare: Vec::new(),
+            one_end: Vec::new(),
         };
         c.reset(back_x, None)?;
         Ok(c)
@@ -179,6 +204,7 @@ impl Crawler {
             back_x: self.back_x,
             shape: self.shape.clone(),
             cycle_cache: self.cycle_cache.clone(),
+            split_cache: self.split_cache.clone(),
             effect_params: self.effects.effects.iter().map(|e| e.params.clone()).collect(),
         }
     }
@@ -188,11 +214,11 @@ impl Crawler {
         let n = self.robot.actuator_count();
         let bad_length =
             |s: &Shape| s.is_solved() && (s.length() - self.robot.length()).abs() > 1e-9 * self.robot.length();
-        if state.voltages.len() != n || state.cycle_cache.iter().any(|(v, _)| v.len() != n && !v.is_empty()) {
+        let cached = || state.cycle_cache.iter().chain(state.split_cache.iter().flatten());
+        if state.voltages.len() != n || cached().any(|(v, _)| v.len() != n && !v.is_empty()) {
             return Err(Error::invalid("crawler state", format!("voltages are not for {n} actuators")));
         }
-        if !state.shape.is_solved() || bad_length(&state.shape) || state.cycle_cache.iter().any(|(_, s)| bad_length(s))
-        {
+        if !state.shape.is_solved() || bad_length(&state.shape) || cached().any(|(_, s)| bad_length(s)) {
             return Err(Error::invalid("crawler state", "its shapes do not belong to this robot"));
         }
         crate::error::finite("crawler state back_x", state.back_x)?;
@@ -215,9 +241,10 @@ impl Crawler {
         self.back_x = state.back_x;
         self.shape.clone_from(&state.shape);
         self.cycle_cache.clone_from(&state.cycle_cache);
+        self.split_cache.clone_from(&state.split_cache);
         // Restored shapes are never the solver's own last solution.
         self.shape.solve_id = 0;
-        self.cycle_cache.iter_mut().for_each(|(_, s)| s.solve_id = 0);
+        self.cycle_cache.iter_mut().chain(self.split_cache.iter_mut().flatten()).for_each(|(_, s)| s.solve_id = 0);
         Ok(())
     }
 
@@ -233,6 +260,7 @@ impl Crawler {
     pub fn set_effects(&mut self, effects: EffectStack) {
         self.effects = effects;
         self.cycle_cache.clear();
+        self.split_cache.clear();
     }
 
     /// Puts the robot at `back_x` in the state `voltages` (flat if `None`), solved from scratch.
@@ -286,7 +314,8 @@ impl Crawler {
 
     /// Ramps the voltages from the current state to `target` in `substeps` sub-steps
     /// (the options' default when `None`), calling `on_step` with the record and the new
-    /// shape after each.
+    /// shape after each. A sub-step inside which the contact that sticks switches is bisected
+    /// (down to 2⁻¹⁰ of it), so `on_step` may see more records than sub-steps.
     pub fn move_to(
         &mut self,
         target: &[f64],
@@ -297,42 +326,85 @@ impl Crawler {
     ) -> Result<PhaseReport> {
         self.robot.check_voltages(target)?;
         let n = substeps.unwrap_or(self.options.substeps).max(1);
-        let start = self.voltages.clone();
+        let mut ramp = Ramp { start: self.voltages.clone(), target: target.to_vec(), phase, roof, slot: (0, 0) };
         let (back0, front0) = (self.back_x, self.front_x());
         let mut report = PhaseReport::default();
         for k in 1..=n {
             let a = k as f64 / n as f64;
-            let v: Vec<f64> = start.iter().zip(target).map(|(s, t)| s + a * (t - s)).collect();
-            let step = self.substep(&v, Some(phase * n + k - 1))?;
-            let zone = self.anchored_zone(step.shift);
-            if report.anchors.last() != Some(&zone) {
-                report.anchors.push(zone);
-            }
-            report.ambiguous |= step.ambiguous;
-            report.ambiguity += step.spread;
-            let clearance = roof.map(|(r, l)| self.clearance(r, l));
-            if let Some(c) = clearance {
-                if c.delta_max.is_finite() {
-                    report.worst_delta = Some(report.worst_delta.map_or(c.delta_max, |w: f64| w.max(c.delta_max)));
-                }
-                report.collided |= c.collided;
-            }
-            let record = StepRecord {
-                phase,
-                substep: k,
-                voltages: v,
-                back_x: self.back_x,
-                front_x: self.front_x(),
-                shift: step.shift,
-                anchored: zone,
-                ambiguous: step.ambiguous,
-                clearance,
-            };
-            on_step(&record, &self.shape);
+            let v = ramp.at(a);
+            let mut end = self.spare.pop().unwrap_or_default();
+            let slot = phase * n + k - 1;
+            self.solve_at(&v, Some(Slot::Substep(slot)), &mut end)?;
+            ramp.slot = (slot, 0);
+            let done =
+                self.advance(&mut ramp, k, ((k - 1) as f64 / n as f64, a), &mut end, 0, &mut report, &mut on_step);
+            self.spare.push(end);
+            done?;
         }
         report.back = self.back_x - back0;
         report.front = self.front_x() - front0;
         Ok(report)
+    }
+
+    /// Moves from the current state (at ramp fraction `span.0`) to `end`, the solved shape
+    /// at `span.1`: anchors and commits the move, or, when the sticking contact switches
+    /// inside it, solves its midpoint and moves in two halves.
+    #[allow(clippy::too_many_arguments)]
+    fn advance(
+        &mut self,
+        ramp: &mut Ramp<'_>,
+        substep: usize,
+        span: (f64, f64),
+        end: &mut Shape,
+        depth: u32,
+        report: &mut PhaseReport,
+        on_step: &mut dyn FnMut(&StepRecord, &Shape),
+    ) -> Result<()> {
+        let (step, switch) = self.anchor_move(end);
+        if switch.is_some_and(|jump| jump > SWITCH_TOLERANCE) && depth < MAX_REFINEMENT {
+            let middle = 0.5 * (span.0 + span.1);
+            let v = ramp.at(middle);
+            let mut mid = self.spare.pop().unwrap_or_default();
+            let slot = Slot::Split(ramp.slot.0, ramp.slot.1);
+            ramp.slot.1 += 1;
+            let first = self
+                .solve_at(&v, Some(slot), &mut mid)
+                .and_then(|()| self.advance(ramp, substep, (span.0, middle), &mut mid, depth + 1, report, on_step));
+            self.spare.push(mid);
+            first?;
+            return self.advance(ramp, substep, (middle, span.1), end, depth + 1, report, on_step);
+        }
+        let zone = self.anchored_zone(step.shift);
+        let v = ramp.at(span.1);
+        self.back_x += step.shift;
+        std::mem::swap(&mut self.shape, end);
+        self.voltages.clone_from(&v);
+        if report.anchors.last() != Some(&zone) {
+            report.anchors.push(zone);
+        }
+        report.ambiguous |= step.ambiguous;
+        report.ambiguity += step.spread;
+        let clearance = ramp.roof.map(|(r, l)| self.clearance(r, l));
+        if let Some(c) = clearance {
+            if c.delta_max.is_finite() {
+                report.worst_delta = Some(report.worst_delta.map_or(c.delta_max, |w: f64| w.max(c.delta_max)));
+            }
+            report.collided |= c.collided;
+        }
+        let record = StepRecord {
+            phase: ramp.phase,
+            substep,
+            fraction: span.1,
+            voltages: v,
+            back_x: self.back_x,
+            front_x: self.front_x(),
+            shift: step.shift,
+            anchored: zone,
+            ambiguous: step.ambiguous,
+            clearance,
+        };
+        on_step(&record, &self.shape);
+        Ok(())
     }
 
     /// One gait cycle from the current state (normally the gait's first state).
@@ -385,21 +457,27 @@ impl Crawler {
         [FrictionZone::BackFilm, FrictionZone::Body, FrictionZone::FrontFilm][best]
     }
 
-    /// One quasi-static sub-step to `v`: solve, anchor, move. `slot` identifies the
-    /// sub-step within a cycle for the cross-cycle warm start.
-    fn substep(&mut self, v: &[f64], slot: Option<usize>) -> Result<Anchor> {
+    /// Solves the shape at `v` into `out`, from the current state. `slot` identifies the
+    /// solve within a cycle for the cross-cycle warm start (its shape is remembered for the
+    /// next cycle).
+    fn solve_at(&mut self, v: &[f64], slot: Option<Slot>, out: &mut Shape) -> Result<()> {
         self.effects.build(&self.robot, v, &mut self.problem)?;
         let distance = |a: &[f64]| a.iter().zip(v).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-        let cached =
-            slot.and_then(|k| self.cycle_cache.get(k)).filter(|(cv, _)| distance(cv) < distance(&self.voltages));
+        let cached = slot
+            .and_then(|slot| match slot {
+                Slot::Substep(k) => self.cycle_cache.get(k),
+                Slot::Split(k, i) => self.split_cache.get(k).and_then(|c| c.get(i)),
+            })
+            .filter(|(cv, _)| distance(cv) < distance(&self.voltages));
         match cached {
-            // The same voltages as this sub-step of the last cycle: the same problem, whose
+            // The same voltages as this solve of the last cycle: the same problem, whose
             // (unique) exact solution is the cached shape. Reuse it rather than solve again.
             Some((cv, shape)) if cv.as_slice() == v && shape.is_solved() && !shape.stats().approximate => {
-                self.next.clone_from(shape);
+                out.clone_from(shape);
                 let reused =
                     SolveStats { factorizations: 0, refinements: 0, warm: true, restarted: false, ..shape.stats() };
-                self.next.stats = reused;
+                out.stats = reused;
+                return Ok(()); // the cache already holds it
             }
             _ => {
                 let (robot, effects) = (&self.robot, &self.effects);
@@ -409,23 +487,34 @@ impl Crawler {
                     (&self.voltages, &self.shape),
                     cached.map(|(_, shape)| shape),
                     v,
-                    &mut self.next,
+                    out,
                 )?;
             }
         }
-        if let Some(k) = slot {
-            if self.cycle_cache.len() <= k {
-                self.cycle_cache.resize(k + 1, (Vec::new(), Shape::default()));
+        let entry = match slot {
+            None => return Ok(()),
+            Some(Slot::Substep(k)) => slot_entry(&mut self.cycle_cache, k),
+            Some(Slot::Split(k, i)) => {
+                if self.split_cache.len() <= k {
+                    self.split_cache.resize(k + 1, Vec::new());
+                }
+                slot_entry(&mut self.split_cache[k], i)
             }
-            let entry = &mut self.cycle_cache[k];
-            entry.0.clear();
-            entry.0.extend_from_slice(v);
-            entry.1.clone_from(&self.next);
-        }
+        };
+        entry.0.clear();
+        entry.0.extend_from_slice(v);
+        entry.1.clone_from(out);
+        Ok(())
+    }
+
+    /// Anchors the move from the current shape to `new` (fills `self.atoms`). Also returns,
+    /// when the contact that sticks switches inside the move (where the trapezoid weights
+    /// blend two motions), the size of the jump (see [`switch_jump`]).
+    fn anchor_move(&mut self, new: &Shape) -> (Anchor, Option<f64>) {
         self.atoms.clear();
+        let mut old_atoms = 0;
         for from_old in [true, false] {
-            let (source, old, new) =
-                if from_old { (&self.shape, &self.shape, &self.next) } else { (&self.next, &self.shape, &self.next) };
+            let (source, old) = if from_old { (&self.shape, &self.shape) } else { (new, &self.shape) };
             source.contact_loads(&mut self.loads);
             // Loads of one contact in one friction zone move together when the contact lies
             // flat in both shapes: one atom then, checked at the group's two ends.
@@ -453,12 +542,45 @@ impl Crawler {
                 }
                 i = j;
             }
+            if from_old {
+                old_atoms = self.atoms.len();
+            }
         }
-        let a = anchor(&mut self.atoms, self.options.tie, 1e-9);
-        self.back_x += a.shift;
-        std::mem::swap(&mut self.shape, &mut self.next);
-        self.voltages.clear();
-        self.voltages.extend_from_slice(v);
-        Ok(a)
+        let switch = switch_jump(&self.atoms, old_atoms, 1e-9, &mut self.one_end);
+        (anchor(&mut self.atoms, self.options.tie, 1e-9), switch)
+    }
+}
+
+/// Which solve of a cycle a shape is, for the cross-cycle warm start.
+#[derive(Clone, Copy, Debug)]
+enum Slot {
+    /// The end of sub-step `k` of the cycle (`phase · substeps + k − 1`).
+    Substep(usize),
+    /// The `i`-th midpoint solved while bisecting sub-step `k`.
+    Split(usize, usize),
+}
+
+/// The entry `k` of `cache`, created empty if missing.
+fn slot_entry(cache: &mut Vec<(Vec<f64>, Shape)>, k: usize) -> &mut (Vec<f64>, Shape) {
+    if cache.len() <= k {
+        cache.resize(k + 1, (Vec::new(), Shape::default()));
+    }
+    &mut cache[k]
+}
+
+/// The straight voltage ramp of one phase.
+struct Ramp<'a> {
+    start: Vec<f64>,
+    target: Vec<f64>,
+    phase: usize,
+    roof: Option<(&'a Roof, &'a RoofLoss)>,
+    /// The current sub-step's cycle slot and the number of midpoints solved in it so far.
+    slot: (usize, usize),
+}
+
+impl Ramp<'_> {
+    /// The voltages at ramp fraction `a` (exactly the target at 1).
+    fn at(&self, a: f64) -> Vec<f64> {
+        self.start.iter().zip(&self.target).map(|(s, t)| s + a * (t - s)).collect()
     }
 }

@@ -101,7 +101,7 @@ pub fn run(a: CrawlArgs) -> Result<()> {
     let mut crawler = Crawler::new(robot.clone(), options, a.start_x_cm / 100.0)?;
     let picked: Vec<usize> = if a.svg_cycles.is_empty() { vec![1, a.cycles] } else { a.svg_cycles.clone() };
     let mut profiles: Vec<(usize, Arched)> = Vec::new();
-    let mut csv = String::from("cycle,phase,substep");
+    let mut csv = String::from("cycle,phase,substep,fraction");
     for i in 0..robot.actuator_count() {
         csv.push_str(&format!(",v{}", i + 1));
     }
@@ -113,7 +113,7 @@ pub fn run(a: CrawlArgs) -> Result<()> {
         let mut best: Option<Arched> = None;
         let want = picked.contains(&cycle);
         let report = crawler.run_cycle(&gait, roof.as_ref().map(|r| (r, &loss)), |rec, shape| {
-            csv.push_str(&format!("{cycle},{},{}", rec.phase + 1, rec.substep));
+            csv.push_str(&format!("{cycle},{},{},{}", rec.phase + 1, rec.substep, rec.fraction));
             for v in &rec.voltages {
                 csv.push_str(&format!(",{v}"));
             }
