@@ -32,6 +32,10 @@ use crate::sim::voltage_path::PathSolver;
 const SWITCH_TOLERANCE: f64 = 1e-6;
 /// Bisections of one sub-step at most (down to 2⁻¹⁰ of it).
 const MAX_REFINEMENT: u32 = 10;
+/// Midpoints solved in one sub-step at most, however many switches it holds (bounds the
+/// cost of a step and the memory of the cross-cycle cache; 3 000 random-voltage cycles
+/// needed 23 at most).
+const MAX_SPLITS: usize = 32;
 
 /// Settings of the simulator.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -361,7 +365,7 @@ impl Crawler {
         on_step: &mut dyn FnMut(&StepRecord, &Shape),
     ) -> Result<()> {
         let (step, switch) = self.anchor_move(end);
-        if switch.is_some_and(|jump| jump > SWITCH_TOLERANCE) && depth < MAX_REFINEMENT {
+        if switch.is_some_and(|jump| jump > SWITCH_TOLERANCE) && depth < MAX_REFINEMENT && ramp.slot.1 < MAX_SPLITS {
             let middle = 0.5 * (span.0 + span.1);
             let v = ramp.at(middle);
             let mut mid = self.spare.pop().unwrap_or_default();
