@@ -2,8 +2,9 @@
 //!
 //! The robot runs the forward gait of MODEL.md — flat → (V1,0,0,0,0) → (V1,V2,V3,V4,0) →
 //! (0,V2,V3,V4,V5) → (0,0,0,0,V5) → flat, each phase ramped in `substeps` sub-steps with
-//! contact and friction anchoring re-evaluated at each — with the arch voltages the action
-//! sets for that cycle. A taller arch is a longer stride; under a low roof it collides.
+//! contact and friction anchoring re-evaluated at each (bisected where the contact that sticks
+//! switches, see [`crate::sim::crawl`]) — with the arch voltages the action sets for that
+//! cycle. A taller arch is a longer stride; under a low roof it collides.
 //!
 //! - **Action**: `Box(−1, 1, (5,), float32)`, the voltages V1…V5 of the cycle, mapped so that
 //!   0 is 0 V, +1 the highest and −1 the lowest command voltage (`+500 V` and `−1500 V` for the
@@ -23,7 +24,7 @@
 //! - **Truncation**: at `max_episode_steps` (1000 when made with `gymnasium.make`; the
 //!   roof_profile heuristic finishes procedural courses in 320 cycles on average). The paper's
 //!   step roof is 1.6 m long and the arches that fit under its 0.9 cm part stride about
-//!   0.09 cm, so finishing it takes 2 164 cycles of roof_profile (2 818 of roof_aware): pass
+//!   0.09 cm, so finishing it takes 2 174 cycles of roof_profile (2 833 of roof_aware): pass
 //!   `max_episode_steps=3000`.
 //! - **Courses**: the seeded procedural generator (default: [`super::roof_world::training_courses`]),
 //!   `"open"`, `"paper_step"`, a roof file, or generator settings (option `course`).

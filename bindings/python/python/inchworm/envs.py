@@ -155,7 +155,9 @@ class RoofCrawlEnv(InchwormEnv):
 
     The robot runs the forward gait — flat → (V1,0,0,0,0) → (V1,V2,V3,V4,0) → (0,V2,V3,V4,V5)
     → (0,0,0,0,V5) → flat, each phase ramped in ``substeps`` sub-steps with contact and
-    friction anchoring re-evaluated at each — with the arch voltages the action sets.
+    friction anchoring re-evaluated at each (a sub-step inside which the contact that sticks
+    switches is bisected, so the displacement is accurate to about a micrometre) — with the
+    arch voltages the action sets.
 
     - **Action**: ``Box(-1, 1, (5,), float32)``, V1…V5 of the cycle; 0 is 0 V, +1 the highest
       and −1 the lowest command voltage (+500 V and −1500 V for the default robot). With
@@ -179,7 +181,7 @@ class RoofCrawlEnv(InchwormEnv):
     - **Truncation**: ``max_episode_steps`` (1000 with ``gymnasium.make``; the roof_profile
       heuristic finishes procedural courses in 320 cycles on average). The paper's step roof is
       1.6 m long and the arches that fit under its 0.9 cm part stride about 0.09 cm, so
-      finishing it takes 2 164 cycles of roof_profile (2 818 of roof_aware): pass
+      finishing it takes 2 174 cycles of roof_profile (2 833 of roof_aware): pass
       ``max_episode_steps=3000``.
     - **Options**: ``course`` (``"procedural"`` (default), ``"open"``, ``"paper_step"``, a roof
       file, or a dict of generator settings), ``robot`` (a robot file), ``effects`` (physical
@@ -197,7 +199,8 @@ class GaitEnv(InchwormEnv):
     """Discover inchworm locomotion, one quasi-static phase per step.
 
     Each step ramps the actuators from their voltages to the ones the action names, with
-    contact and friction anchoring re-evaluated at every sub-step.
+    contact and friction anchoring re-evaluated at every sub-step (bisected where the contact
+    that sticks switches).
 
     - **Action**: ``Box(-1, 1, (5,), float32)``, the next voltages; 0 is 0 V.
     - **Observation** (float32, bounded): the current voltages in action units (5); the
