@@ -87,6 +87,28 @@ fn the_first_cycle_equals_later_ones_from_flat() {
     assert!((c.front_x() - c.back_x() - 0.5).abs() < 1e-12);
 }
 
+#[test]
+fn a_repeated_cycle_taken_from_memory_equals_one_computed_again() {
+    // The third cycle of a repeated gait reuses every shape and move of the second; a
+    // simulator restored to the same state has the shapes but must anchor every move again.
+    // Both must give the very same records, bit for bit.
+    let g = Gait::forward(&[300.0, 258.0, -1292.0, 258.0, 300.0]).unwrap();
+    let mut a = Crawler::new(Robot::default_robot(), CrawlOptions::default(), 0.0).unwrap();
+    for _ in 0..2 {
+        a.run_cycle(&g, None, |_, _| {}).unwrap();
+    }
+    let mut b = Crawler::new(Robot::default_robot(), CrawlOptions::default(), 0.0).unwrap();
+    b.restore(&a.state()).unwrap();
+    let records = |c: &mut Crawler| {
+        let mut out = Vec::new();
+        c.run_cycle(&g, None, |r, _| out.push((r.fraction, r.back_x, r.shift, r.anchored))).unwrap();
+        out
+    };
+    let (ra, rb) = (records(&mut a), records(&mut b));
+    assert!(ra.len() > 40, "the gait's sub-steps are bisected somewhere: {} records", ra.len());
+    assert_eq!(ra, rb);
+}
+
 fn paper_step() -> Roof {
     Roof::from_file(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../scenarios/roofs/paper_step.toml")))
         .unwrap()

@@ -17,6 +17,7 @@
 
 use super::anchoring::{anchor, switch_jump, Anchor, Atom};
 use super::clearance::shape_clearance;
+use super::cycle_memory::{CycleMemory, Move, Slot, Stamp};
 use super::gait::Gait;
 use super::roof::{Clearance, Roof, RoofLoss};
 use crate::beam::contact::ContactLoad;
@@ -152,13 +153,12 @@ pub struct Crawler {
     back_x: f64,
     loads: Vec<ContactLoad>,
     atoms: Vec<Atom>,
-    /// Shapes of each sub-step of the last cycle (with their voltages): the next cycle's
-    /// sub-step warm-starts from its counterpart when that is closer than the previous
-    /// sub-step, which it is whenever the gait repeats with similar voltages.
-    cycle_cache: Vec<(Vec<f64>, Shape)>,
-    /// Midpoints solved while bisecting each sub-step of the last cycle, in order (warm
-    /// starts, or the very shapes when the gait repeats).
-    split_cache: Vec<Vec<(Vec<f64>, Shape)>>,
+    /// The last cycle's solves and moves: the next cycle's solve at the same place starts
+    /// from its counterpart when that is closer than the current state (whenever the gait
+    /// repeats with similar voltages), and a repeated move is taken as it is.
+    memory: CycleMemory,
+    /// The stored shape the current shape is, if it is one.
+    here: Option<Stamp>,
     /// Physical effects acting on the robot (none: the plain model).
     effects: EffectStack,
     /// Shape buffers of sub-step ends and midpoints (reused).
@@ -190,8 +190,8 @@ impl Crawler {
             back_x: 0.0,
             loads: Vec::new(),
             atoms: Vec::new(),
-            cycle_cache: Vec::new(),
-            split_cache: Vec::new(),
+            memory: CycleMemory::default(),
+            here: None,
             effects: EffectStack::default(),
             spare: Vec::new(),
             one_end: Vec::new(),
@@ -203,12 +203,13 @@ impl Crawler {
     /// The simulator's state: what, with the robot and the options, determines every later
     /// step bit for bit (the solver's caches do not).
     pub fn state(&self) -> CrawlerState {
+        let (cycle_cache, split_cache) = self.memory.shapes();
         CrawlerState {
             voltages: self.voltages.clone(),
             back_x: self.back_x,
             shape: self.shape.clone(),
-            cycle_cache: self.cycle_cache.clone(),
-            split_cache: self.split_cache.clone(),
+            cycle_cache,
+            split_cache,
             effect_params: self.effects.effects.iter().map(|e| e.params.clone()).collect(),
         }
     }
@@ -244,11 +245,10 @@ impl Crawler {
         self.voltages.clone_from(&state.voltages);
         self.back_x = state.back_x;
         self.shape.clone_from(&state.shape);
-        self.cycle_cache.clone_from(&state.cycle_cache);
-        self.split_cache.clone_from(&state.split_cache);
+        self.memory.restore(&state.cycle_cache, &state.split_cache);
+        self.here = None;
         // Restored shapes are never the solver's own last solution.
         self.shape.solve_id = 0;
-        self.cycle_cache.iter_mut().chain(self.split_cache.iter_mut().flatten()).for_each(|(_, s)| s.solve_id = 0);
         Ok(())
     }
 
@@ -263,8 +263,8 @@ impl Crawler {
     /// [`Crawler::reset`] next for a consistent state.
     pub fn set_effects(&mut self, effects: EffectStack) {
         self.effects = effects;
-        self.cycle_cache.clear();
-        self.split_cache.clear();
+        self.memory.clear();
+        self.here = None;
     }
 
     /// Puts the robot at `back_x` in the state `voltages` (flat if `None`), solved from scratch.
@@ -278,6 +278,7 @@ impl Crawler {
         self.path.solver_mut().solve_cold_into(&self.problem, &mut self.shape)?;
         self.voltages = v;
         self.back_x = back_x;
+        self.here = None;
         Ok(())
     }
 
@@ -338,10 +339,10 @@ impl Crawler {
             let v = ramp.at(a);
             let mut end = self.spare.pop().unwrap_or_default();
             let slot = phase * n + k - 1;
-            self.solve_at(&v, Some(Slot::Substep(slot)), &mut end)?;
+            let stamp = self.solve_at(&v, Slot::Substep(slot), &mut end)?;
             ramp.slot = (slot, 0);
-            let done =
-                self.advance(&mut ramp, k, ((k - 1) as f64 / n as f64, a), &mut end, 0, &mut report, &mut on_step);
+            let span = ((k - 1) as f64 / n as f64, a);
+            let done = self.advance(&mut ramp, k, span, (&mut end, stamp), 0, &mut report, &mut on_step);
             self.spare.push(end);
             done?;
         }
@@ -351,34 +352,50 @@ impl Crawler {
     }
 
     /// Moves from the current state (at ramp fraction `span.0`) to `end`, the solved shape
-    /// at `span.1`: anchors and commits the move, or, when the sticking contact switches
-    /// inside it, solves its midpoint and moves in two halves.
+    /// at `span.1` (with its stamp in the cycle memory): anchors and commits the move, or,
+    /// when the sticking contact switches inside it, solves its midpoint and moves in two
+    /// halves. A move remembered from the last cycle between the same two shapes is
+    /// committed as it went then.
     #[allow(clippy::too_many_arguments)]
     fn advance(
         &mut self,
         ramp: &mut Ramp<'_>,
         substep: usize,
         span: (f64, f64),
-        end: &mut Shape,
+        (end, end_stamp): (&mut Shape, Option<Stamp>),
         depth: u32,
         report: &mut PhaseReport,
         on_step: &mut dyn FnMut(&StepRecord, &Shape),
     ) -> Result<()> {
-        let (step, switch) = self.anchor_move(end);
+        let recalled = self.memory.recall(self.here, end_stamp);
+        let (step, switch) = match recalled {
+            Some(m) => (m.anchor, m.switch),
+            None => self.anchor_move(end),
+        };
         if switch.is_some_and(|jump| jump > SWITCH_TOLERANCE) && depth < MAX_REFINEMENT && ramp.slot.1 < MAX_SPLITS {
             let middle = 0.5 * (span.0 + span.1);
             let v = ramp.at(middle);
             let mut mid = self.spare.pop().unwrap_or_default();
             let slot = Slot::Split(ramp.slot.0, ramp.slot.1);
             ramp.slot.1 += 1;
-            let first = self
-                .solve_at(&v, Some(slot), &mut mid)
-                .and_then(|()| self.advance(ramp, substep, (span.0, middle), &mut mid, depth + 1, report, on_step));
+            let first = self.solve_at(&v, slot, &mut mid).and_then(|stamp| {
+                self.advance(ramp, substep, (span.0, middle), (&mut mid, stamp), depth + 1, report, on_step)
+            });
             self.spare.push(mid);
             first?;
-            return self.advance(ramp, substep, (middle, span.1), end, depth + 1, report, on_step);
+            return self.advance(ramp, substep, (middle, span.1), (end, end_stamp), depth + 1, report, on_step);
         }
-        let zone = self.anchored_zone(step.shift);
+        let zone = match recalled {
+            Some(m) => m.zone,
+            None => {
+                let zone = self.anchored_zone(step.shift);
+                if let (Some(from), Some(to)) = (self.here, end_stamp) {
+                    self.memory.remember(to, Move { from, anchor: step, switch, zone });
+                }
+                zone
+            }
+        };
+        self.here = end_stamp;
         let v = ramp.at(span.1);
         self.back_x += step.shift;
         std::mem::swap(&mut self.shape, end);
@@ -461,27 +478,21 @@ impl Crawler {
         [FrictionZone::BackFilm, FrictionZone::Body, FrictionZone::FrontFilm][best]
     }
 
-    /// Solves the shape at `v` into `out`, from the current state. `slot` identifies the
-    /// solve within a cycle for the cross-cycle warm start (its shape is remembered for the
-    /// next cycle).
-    fn solve_at(&mut self, v: &[f64], slot: Option<Slot>, out: &mut Shape) -> Result<()> {
+    /// Solves the shape at `v` into `out`, from the current state, and remembers it at
+    /// `slot` of the cycle for the next cycle; returns its stamp in the memory.
+    fn solve_at(&mut self, v: &[f64], slot: Slot, out: &mut Shape) -> Result<Option<Stamp>> {
         self.effects.build(&self.robot, v, &mut self.problem)?;
         let distance = |a: &[f64]| a.iter().zip(v).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-        let cached = slot
-            .and_then(|slot| match slot {
-                Slot::Substep(k) => self.cycle_cache.get(k),
-                Slot::Split(k, i) => self.split_cache.get(k).and_then(|c| c.get(i)),
-            })
-            .filter(|(cv, _)| distance(cv) < distance(&self.voltages));
+        let cached = self.memory.get(slot).filter(|(cv, _)| distance(cv) < distance(&self.voltages));
         match cached {
             // The same voltages as this solve of the last cycle: the same problem, whose
-            // (unique) exact solution is the cached shape. Reuse it rather than solve again.
-            Some((cv, shape)) if cv.as_slice() == v && shape.is_solved() && !shape.stats().approximate => {
+            // (unique) exact solution is the remembered shape. Take it as it is.
+            Some((cv, shape)) if cv == v && !shape.stats().approximate => {
                 out.clone_from(shape);
                 let reused =
                     SolveStats { factorizations: 0, refinements: 0, warm: true, restarted: false, ..shape.stats() };
                 out.stats = reused;
-                return Ok(()); // the cache already holds it
+                return Ok(self.memory.stamp(slot));
             }
             _ => {
                 let (robot, effects) = (&self.robot, &self.effects);
@@ -495,20 +506,7 @@ impl Crawler {
                 )?;
             }
         }
-        let entry = match slot {
-            None => return Ok(()),
-            Some(Slot::Substep(k)) => slot_entry(&mut self.cycle_cache, k),
-            Some(Slot::Split(k, i)) => {
-                if self.split_cache.len() <= k {
-                    self.split_cache.resize(k + 1, Vec::new());
-                }
-                slot_entry(&mut self.split_cache[k], i)
-            }
-        };
-        entry.0.clear();
-        entry.0.extend_from_slice(v);
-        entry.1.clone_from(out);
-        Ok(())
+        Ok(Some(self.memory.store(slot, v, out)))
     }
 
     /// Anchors the move from the current shape to `new` (fills `self.atoms`). Also returns,
@@ -553,23 +551,6 @@ impl Crawler {
         let switch = switch_jump(&self.atoms, old_atoms, 1e-9, &mut self.one_end);
         (anchor(&mut self.atoms, self.options.tie, 1e-9), switch)
     }
-}
-
-/// Which solve of a cycle a shape is, for the cross-cycle warm start.
-#[derive(Clone, Copy, Debug)]
-enum Slot {
-    /// The end of sub-step `k` of the cycle (`phase · substeps + k − 1`).
-    Substep(usize),
-    /// The `i`-th midpoint solved while bisecting sub-step `k`.
-    Split(usize, usize),
-}
-
-/// The entry `k` of `cache`, created empty if missing.
-fn slot_entry(cache: &mut Vec<(Vec<f64>, Shape)>, k: usize) -> &mut (Vec<f64>, Shape) {
-    if cache.len() <= k {
-        cache.resize(k + 1, (Vec::new(), Shape::default()));
-    }
-    &mut cache[k]
 }
 
 /// The straight voltage ramp of one phase.

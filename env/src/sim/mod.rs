@@ -5,6 +5,7 @@ pub mod anchoring;
 pub mod clearance;
 pub mod course;
 pub mod crawl;
+pub mod cycle_memory;
 pub mod gait;
 pub mod roof;
 pub mod voltage_path;
