@@ -3,9 +3,12 @@ through gymnasium's and stable-baselines3's vector APIs, in one run.
 
     python baselines/bench_env.py                       # RoofCrawl, 8 sub-steps, 2 s each
     python baselines/bench_env.py --seconds 5 --markdown
+    python baselines/bench_env.py --actions repeat      # every env repeats one action
 
 Every measurement steps random actions from a seeded generator (``--seed``) on the task's
-default courses, after a warm-up, for ``--seconds``. Ended episodes reset as each API does
+default courses, after a warm-up, for ``--seconds``; with ``--actions repeat`` every env
+repeats the tallest forward arch (+1, +1, −1, +1, +1), as a scripted or converged policy
+does, so the simulator takes the repeated cycles from its memory. Ended episodes reset as each API does
 (gymnasium's NextStep autoreset steps are not counted as steps, as in
 ``gymnasium.utils.performance.benchmark_vector_step``, which times the gymnasium vector envs).
 Rows: the Rust core's batched step (``NativeVecEnv.step``) at N = 16 with 1 and 2 threads;
@@ -47,6 +50,8 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--substeps", type=int, default=None, help="sub-steps per phase, crawling tasks (default: the task's, 8)")
     p.add_argument("--seconds", type=float, default=2.0, help="timed seconds per measurement (default 2)")
     p.add_argument("--seed", type=int, default=0, help="seed of the actions and the environments (default 0)")
+    p.add_argument("--actions", choices=["random", "repeat"], default="random",
+                   help="random actions (default), or one action repeated by every env")
     p.add_argument("--no-async", action="store_true", help="skip AsyncVectorEnv (its 16 worker processes)")
     p.add_argument("--markdown", action="store_true", help="print a README-ready markdown table")
     a = p.parse_args(argv)
@@ -85,8 +90,18 @@ def with_cpu(measure: Callable[[], float]) -> tuple[float, float]:
     return rate, (time.process_time() - cpu) / (time.perf_counter() - wall)
 
 
-def action_pool(rng: np.random.Generator, n: int, dim: int, size: int = 64) -> list[np.ndarray]:
-    """``size`` random action batches ``(n, dim)`` in [-1, 1] (float32), reused cyclically."""
+#: The action every env repeats with ``--actions repeat``: RoofCrawl's tallest forward arch.
+REPEATED_ACTION = np.array([1.0, 1.0, -1.0, 1.0, 1.0], dtype=np.float32)
+
+
+def action_pool(rng: np.random.Generator, n: int, dim: int, size: int = 64, repeat: bool = False) -> list[np.ndarray]:
+    """``size`` random action batches ``(n, dim)`` in [-1, 1] (float32), reused cyclically; or,
+    with ``repeat``, one batch of :data:`REPEATED_ACTION` (cut or padded with zeros to ``dim``)."""
+    if repeat:
+        row = np.zeros(dim, dtype=np.float32)
+        k = min(dim, REPEATED_ACTION.size)
+        row[:k] = REPEATED_ACTION[:k]
+        return [np.tile(row, (n, 1))]
     return [rng.uniform(-1.0, 1.0, (n, dim)).astype(np.float32) for _ in range(size)]
 
 
@@ -117,11 +132,19 @@ def bench_single(env: gym.Env, pool: list[np.ndarray], seconds: float, warmup: f
     return timed(step, seconds, warmup)
 
 
-def bench_vector(env: gym.vector.VectorEnv, seconds: float, warmup: float, seed: int) -> float:
+def bench_vector(env: gym.vector.VectorEnv, seconds: float, warmup: float, seed: int,
+                 repeat: Optional[np.ndarray] = None) -> float:
     """A gymnasium vector env with ``benchmark_vector_step`` (seeded ``action_space.sample()``),
-    after a warm-up of ``warmup`` seconds."""
+    after a warm-up of ``warmup`` seconds; or, given a ``repeat`` batch, a loop stepping it (every
+    sub-env step counts)."""
     env.action_space.seed(seed)
     env.reset(seed=seed)
+    if repeat is not None:
+        def step(k: int) -> int:
+            env.step(repeat)
+            return env.num_envs
+
+        return timed(step, seconds, warmup)
     end = time.perf_counter() + warmup
     while time.perf_counter() < end:
         env.step(env.action_space.sample())
@@ -191,6 +214,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     dim = probe.action_space.shape[0]
+    repeat = a.actions == "repeat"
+
+    def repeated(n: int) -> Optional[np.ndarray]:
+        return action_pool(rng, n, dim, repeat=True)[0] if repeat else None
     rows: list[tuple[str, int, str, float, Optional[float]]] = []
 
     def vec(n: int, threads: Optional[int]) -> Any:
@@ -200,39 +227,40 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         ctx = "fork" if "fork" in multiprocessing.get_all_start_methods() else None
         for n in (16, 2):
             env = gym.vector.AsyncVectorEnv([partial(gym.make, env_id, **opts) for _ in range(n)], context=ctx)
-            rate = bench_vector(env, a.seconds, warm, a.seed)  # the work is in the workers: no CPU share
+            rate = bench_vector(env, a.seconds, warm, a.seed, repeated(n))  # the work is in the workers: no CPU share
             rows.append((f"gymnasium AsyncVectorEnv ({n} worker processes)", n, "-", rate, None))
             env.close()
-    pool1 = action_pool(rng, 1, dim)
+    pool1 = action_pool(rng, 1, dim, repeat=repeat)
     rows.append(("Python single env (gym.make, step loop)", 1, "-", *with_cpu(lambda: bench_single(probe, pool1, a.seconds, warm, a.seed))))
     env = gym.vector.SyncVectorEnv([partial(gym.make, env_id, **opts) for _ in range(16)])
-    rows.append(("gymnasium SyncVectorEnv", 16, "-", *with_cpu(lambda: bench_vector(env, a.seconds, warm, a.seed))))
+    rows.append(("gymnasium SyncVectorEnv", 16, "-", *with_cpu(lambda: bench_vector(env, a.seconds, warm, a.seed, repeated(16)))))
     env.close()
     native_rate = {}
     for threads in (1, 2):
         env = vec(16, threads)
         env.reset(seed=a.seed)
-        pool = action_pool(rng, 16, dim)
+        pool = action_pool(rng, 16, dim, repeat=repeat)
         native_rate[threads], share = with_cpu(lambda: bench_native(env.unwrapped._native, pool, a.seconds, warm))
         rows.append(("Rust core batched step (NativeVecEnv.step)", 16, str(threads), native_rate[threads], share))
     vec_rate = {}
     for n in (1, 16, 64):
         env = vec(n, None)
-        vec_rate[n], share = with_cpu(lambda: bench_vector(env, a.seconds, warm, a.seed))
+        vec_rate[n], share = with_cpu(lambda: bench_vector(env, a.seconds, warm, a.seed, repeated(n)))
         rows.append(("native VectorEnv (gym.make_vec vector_entry_point)", n, "cores", vec_rate[n], share))
     import inchworm.sb3  # imports torch: after the forks
 
     venv = inchworm.sb3.VecEnv(a.task, num_envs=16, seed=a.seed, **opts)
-    pool = action_pool(rng, 16, dim)
+    pool = action_pool(rng, 16, dim, repeat=repeat)
     rows.append(("SB3 adapter (inchworm.sb3.VecEnv)", 16, "cores", *with_cpu(lambda: bench_sb3(venv, pool, a.seconds, warm))))
-    py_s, nat_s = python_overhead(vec(16, None), action_pool(rng, 16, dim), a.seconds, warm)
+    py_s, nat_s = python_overhead(vec(16, None), action_pool(rng, 16, dim, repeat=repeat), a.seconds, warm)
 
     cores = os.cpu_count()
     load = ", ".join(f"{x:.2f}" for x in os.getloadavg()) if hasattr(os, "getloadavg") else "n/a"
     print("command: " + " ".join(shlex.quote(x) for x in [os.path.basename(sys.executable), *sys.argv]))
     print(f"machine: {cores} cores ({platform.processor() or platform.machine()}), {platform.system()} {platform.release()}, "
           f"Python {platform.python_version()}, inchworm {inchworm.__version__}, load average {load}")
-    print(f"task: {env_id} {opts or '(defaults)'}; {a.seconds:g} s per measurement after {warm:g} s warm-up; actions seeded with {a.seed}")
+    actions = "every env repeating " + str(REPEATED_ACTION.tolist()) if repeat else f"random actions seeded with {a.seed}"
+    print(f"task: {env_id} {opts or '(defaults)'}; {a.seconds:g} s per measurement after {warm:g} s warm-up; {actions}")
     print()
     header = ("what", "N", "threads", "env-steps/s", "µs per batched step", "CPU s per s")
     body = [(w, str(n), t, f"{r:,.0f}", f"{1e6 * n / r:,.0f}", "-" if c is None else f"{c:.2f}") for w, n, t, r, c in rows]

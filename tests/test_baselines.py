@@ -214,3 +214,11 @@ def test_bench_env_runs():
     assert len(rates) == 3 and all(x > 0 for x in rates)
     r = run_script(os.path.join(BASELINES, "bench_env.py"), "--seconds", "0", timeout=60)
     assert r.returncode == 2 and "--seconds" in r.stderr
+
+
+def test_bench_env_repeats_one_action():
+    r = run_script(os.path.join(BASELINES, "bench_env.py"), "--seconds", "0.1", "--substeps", "2", "--no-async", "--actions", "repeat", timeout=180)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "every env repeating [1.0, 1.0, -1.0, 1.0, 1.0]" in r.stdout
+    rates = [float(line.split()[-2].replace(",", "")) for line in r.stdout.splitlines() if "VectorEnv (gym.make_vec" in line]
+    assert len(rates) == 3 and all(x > 0 for x in rates)

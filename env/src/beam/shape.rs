@@ -26,6 +26,9 @@ pub struct Shape {
     pub(crate) total_load: f64,
     pub(crate) solve_id: u64,
     pub(crate) stats: SolveStats,
+    /// [`Shape::peak`], found on first use (the simulator asks for it at every sub-step).
+    #[serde(skip)]
+    peak: std::sync::OnceLock<(f64, f64)>,
 }
 
 /// What one solve cost.
@@ -67,6 +70,7 @@ impl Clone for Shape {
         self.total_load = o.total_load;
         self.solve_id = o.solve_id;
         self.stats = o.stats;
+        self.peak = o.peak.clone();
     }
 }
 
@@ -157,6 +161,12 @@ impl Shape {
         s - self.contraction_to(s)
     }
 
+    /// `X(s)` at node `i` (m): [`Shape::x_of`] at `nodes()[i].s`, without locating it.
+    #[inline]
+    pub fn x_at_node(&self, i: usize) -> f64 {
+        self.nodes[i].s - self.contraction_at_node[i]
+    }
+
     /// Contraction `L − X(L)` of the whole robot (m).
     pub fn contraction(&self) -> f64 {
         *self.contraction_at_node.last().unwrap_or(&0.0)
@@ -169,14 +179,16 @@ impl Shape {
 
     /// The highest point: `(height m, arc length m)`.
     pub fn peak(&self) -> (f64, f64) {
-        let mut best = (f64::NEG_INFINITY, 0.0);
-        for (e, p) in self.polys.iter().enumerate() {
-            let (t, v) = p.max_on_unit();
-            if v > best.0 {
-                best = (v, self.nodes[e].s + t * self.elements[e].h);
+        *self.peak.get_or_init(|| {
+            let mut best = (f64::NEG_INFINITY, 0.0);
+            for (e, p) in self.polys.iter().enumerate() {
+                let (t, v) = p.max_on_unit();
+                if v > best.0 {
+                    best = (v, self.nodes[e].s + t * self.elements[e].h);
+                }
             }
-        }
-        best
+            best
+        })
     }
 
     /// The lowest point: `(height m, arc length m)`.
@@ -277,5 +289,6 @@ impl Shape {
         self.total_load = total_load;
         self.solve_id = solve_id;
         self.stats = stats;
+        self.peak = std::sync::OnceLock::new();
     }
 }

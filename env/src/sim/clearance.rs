@@ -4,8 +4,8 @@
 //! `Δy = y_top − y_safety` is largest where the top surface peaks under a flat stretch of
 //! roof, at a roof vertex (a step or a kink) above the robot, or where the robot's slope
 //! matches a sloping stretch. Those candidates are found per element from its exact
-//! polynomial; elements whose Bernstein bound cannot beat the best value found so far are
-//! skipped, which is most of them.
+//! polynomial; elements whose Bernstein bound cannot beat the best value found so far (from
+//! the peak on) are skipped, which is most of them.
 
 use super::roof::{Clearance, Roof, RoofLoss};
 use crate::beam::Shape;
@@ -19,11 +19,19 @@ pub fn shape_clearance(shape: &Shape, back_x: f64, thickness: f64, roof: &Roof, 
     let nodes = shape.nodes();
     let mut best = f64::NEG_INFINITY;
     let mut best_x = f64::NAN;
+    // Start from the peak: a value the answer cannot be below, so the bound skips most
+    // elements from the first one on.
+    let (peak, peak_s) = shape.peak();
+    let x = back_x + shape.x_of(peak_s);
+    let safety = roof.height_at(x) - loss.margin;
+    if safety.is_finite() && x >= rx0 && x <= rx1 {
+        (best, best_x) = (peak + thickness - safety, x);
+    }
     let vertices = roof.vertices();
     let mut roots = [0.0; 3];
     for (e, d) in shape.elements().iter().enumerate() {
         let (sa, sb) = (nodes[e].s, nodes[e + 1].s);
-        let (xa, xb) = (back_x + shape.x_of(sa), back_x + shape.x_of(sb));
+        let (xa, xb) = (back_x + shape.x_at_node(e), back_x + shape.x_at_node(e + 1));
         if xb < rx0 || xa > rx1 {
             continue;
         }

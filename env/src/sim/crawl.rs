@@ -506,6 +506,9 @@ impl Crawler {
                 )?;
             }
         }
+        // Every sub-step asks for the peak (roof clearance, pictures); found now, the
+        // remembered copy carries it to the next cycle.
+        out.peak();
         Ok(Some(self.memory.store(slot, v, out)))
     }
 
