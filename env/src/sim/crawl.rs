@@ -331,7 +331,8 @@ impl Crawler {
     ) -> Result<PhaseReport> {
         self.robot.check_voltages(target)?;
         let n = substeps.unwrap_or(self.options.substeps).max(1);
-        let mut ramp = Ramp { start: self.voltages.clone(), target: target.to_vec(), phase, roof, slot: (0, 0) };
+        let mut ramp =
+            Ramp { start: self.voltages.clone(), target: target.to_vec(), phase, roof, substep: 0, slot: (0, 0) };
         let (back0, front0) = (self.back_x, self.front_x());
         let mut report = PhaseReport::default();
         for k in 1..=n {
@@ -340,9 +341,9 @@ impl Crawler {
             let mut end = self.spare.pop().unwrap_or_default();
             let slot = phase * n + k - 1;
             let stamp = self.solve_at(&v, Slot::Substep(slot), &mut end)?;
-            ramp.slot = (slot, 0);
+            (ramp.substep, ramp.slot) = (k, (slot, 0));
             let span = ((k - 1) as f64 / n as f64, a);
-            let done = self.advance(&mut ramp, k, span, (&mut end, stamp), 0, &mut report, &mut on_step);
+            let done = self.advance(&mut ramp, span, (&mut end, stamp), 0, &mut report, &mut on_step);
             self.spare.push(end);
             done?;
         }
@@ -356,11 +357,9 @@ impl Crawler {
     /// when the sticking contact switches inside it, solves its midpoint and moves in two
     /// halves. A move remembered from the last cycle between the same two shapes is
     /// committed as it went then.
-    #[allow(clippy::too_many_arguments)]
     fn advance(
         &mut self,
         ramp: &mut Ramp<'_>,
-        substep: usize,
         span: (f64, f64),
         (end, end_stamp): (&mut Shape, Option<Stamp>),
         depth: u32,
@@ -378,12 +377,12 @@ impl Crawler {
             let mut mid = self.spare.pop().unwrap_or_default();
             let slot = Slot::Split(ramp.slot.0, ramp.slot.1);
             ramp.slot.1 += 1;
-            let first = self.solve_at(&v, slot, &mut mid).and_then(|stamp| {
-                self.advance(ramp, substep, (span.0, middle), (&mut mid, stamp), depth + 1, report, on_step)
-            });
+            let first = self
+                .solve_at(&v, slot, &mut mid)
+                .and_then(|stamp| self.advance(ramp, (span.0, middle), (&mut mid, stamp), depth + 1, report, on_step));
             self.spare.push(mid);
             first?;
-            return self.advance(ramp, substep, (middle, span.1), (end, end_stamp), depth + 1, report, on_step);
+            return self.advance(ramp, (middle, span.1), (end, end_stamp), depth + 1, report, on_step);
         }
         let zone = match recalled {
             Some(m) => m.zone,
@@ -414,7 +413,7 @@ impl Crawler {
         }
         let record = StepRecord {
             phase: ramp.phase,
-            substep,
+            substep: ramp.substep,
             fraction: span.1,
             voltages: v,
             back_x: self.back_x,
@@ -562,12 +561,15 @@ struct Ramp<'a> {
     target: Vec<f64>,
     phase: usize,
     roof: Option<(&'a Roof, &'a RoofLoss)>,
+    /// The current sub-step (1-based, as in [`StepRecord::substep`]).
+    substep: usize,
     /// The current sub-step's cycle slot and the number of midpoints solved in it so far.
     slot: (usize, usize),
 }
 
 impl Ramp<'_> {
-    /// The voltages at ramp fraction `a` (exactly the target at 1).
+    /// The voltages at ramp fraction `a` (`start + a·(target − start)`, the target up to
+    /// round-off at 1).
     fn at(&self, a: f64) -> Vec<f64> {
         self.start.iter().zip(&self.target).map(|(s, t)| s + a * (t - s)).collect()
     }
