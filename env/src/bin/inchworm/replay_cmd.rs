@@ -1,0 +1,145 @@
+//! `inchworm replay`: the model-based controller on a robot (the in-process twin, or a
+//! recorded session), behind the safety interlocks, every command and frame logged to MCAP.
+
+use crate::robot_of;
+use clap::Args;
+use inchworm::control::{RoofPlannerOptions, RoofPolicy};
+use inchworm::hardware::{
+    replay, FileRobot, InterlockSettings, Interlocked, Logged, SessionLog, SimulatedRobot, StepSummary, TwinConfig,
+};
+use inchworm::plant::Plant;
+use inchworm::rl::{tallest_arch, ActionMode, EnvConfig, RoofCrawl, Task};
+use inchworm::Error;
+use std::path::PathBuf;
+
+/// Arguments of `inchworm replay`.
+#[derive(Args, Debug)]
+pub struct ReplayArgs {
+    /// The controller: `model` (the roof planner of the model-based controller)
+    #[arg(long, default_value = "model")]
+    pub controller: String,
+    /// The robot: `sim` (the in-process twin), `file:LOG.mcap` (a recorded session), or
+    /// `zenoh:<id>` (a rig; not available in this build)
+    #[arg(long, default_value = "sim")]
+    pub robot: String,
+    /// The course: `paper_step`, `open`, or a roof file (TOML)
+    #[arg(long, default_value = "paper_step")]
+    pub course: String,
+    /// Gait cycles to run at most
+    #[arg(long, default_value_t = 20)]
+    pub cycles: usize,
+    /// The session log to write (MCAP)
+    #[arg(long, value_name = "FILE.mcap")]
+    pub log: PathBuf,
+    /// A hidden effect of the twin, `NAME:param=value[,param=value]` (repeatable), e.g.
+    /// `hysteresis:width_v=250,weight=0.15`
+    #[arg(long = "twin-effect", value_name = "NAME:PARAM=VALUE")]
+    pub twin_effects: Vec<String>,
+    /// Seed of the twin's camera noise and of the episode
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// The twin camera's noise per point (mm, standard deviation)
+    #[arg(long, default_value_t = 0.0, value_name = "MM")]
+    pub camera_noise_mm: f64,
+    /// The twin camera's latency (ms)
+    #[arg(long, default_value_t = 0.0, value_name = "MS")]
+    pub latency_ms: f64,
+    /// The share of the twin camera's frames that never arrive
+    #[arg(long, default_value_t = 0.0)]
+    pub drop_frames: f64,
+    /// The twin converters' slew limit (V/s); none by default
+    #[arg(long, value_name = "V_PER_S")]
+    pub converter_slew: Option<f64>,
+    /// The interlocks' slew limit (V/s)
+    #[arg(long, default_value_t = 5000.0, value_name = "V_PER_S")]
+    pub slew_limit: f64,
+    /// Robot file (TOML); default: the embedded robot of MODEL.md
+    #[arg(long, value_name = "FILE")]
+    pub robot_file: Option<PathBuf>,
+    /// Print only the final summary, not a line per cycle
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Runs `inchworm replay`.
+pub fn run(a: ReplayArgs) -> inchworm::Result<()> {
+    if a.controller != "model" {
+        return Err(Error::invalid("--controller", format!("'{}' is not one of: model", a.controller)));
+    }
+    let robot = robot_of(a.robot_file.as_deref())?;
+    match a.robot.as_str() {
+        "sim" => replay_on(twin(&a, &robot)?, &a, &robot),
+        other if other.starts_with("file:") => {
+            replay_on(FileRobot::open(std::path::Path::new(&other[5..]))?, &a, &robot)
+        }
+        other if other.starts_with("zenoh:") => {
+            Err(Error::unsupported(other, "replay in this build (the Zenoh robot is not built yet)"))
+        }
+        other => Err(Error::invalid("--robot", format!("'{other}' is not sim, file:LOG.mcap or zenoh:<id>"))),
+    }
+}
+
+/// The replay on `plant`, behind the interlocks and the log.
+fn replay_on<P: Plant>(plant: P, a: &ReplayArgs, robot: &inchworm::robot::Robot) -> inchworm::Result<()> {
+    let log = SessionLog::create(&a.log)?;
+    let logged = Logged::new(plant, log.clone())?;
+    let settings = InterlockSettings { slew_v_per_s: a.slew_limit, ..InterlockSettings::default() };
+    let safe = Interlocked::new(logged, settings)?.with_observer(log.observer());
+    let config = EnvConfig::from_json(&serde_json::json!({ "course": a.course }).to_string())?;
+    let mut task = RoofCrawl::with_plant(&config, safe, tallest_arch(robot)?)?;
+    let mut policy =
+        RoofPolicy::new(robot, RoofPlannerOptions::default(), task.observation_layout(), ActionMode::Voltage)?;
+    let started = std::time::Instant::now();
+    let quiet = a.quiet;
+    let mut print_step = |s: &StepSummary| {
+        if !quiet {
+            outln!(
+                "cycle {:>4}  arch {:>6.0} {:>6.0} {:>6.0} V  step {:+.3} mm  Δy_max {:>7} mm{}  log {} records",
+                s.step,
+                s.voltages[0],
+                s.voltages[1],
+                s.voltages[2],
+                1e3 * s.displacement,
+                if s.delta_max.is_finite() { format!("{:+.3}", 1e3 * s.delta_max) } else { "-".into() },
+                if s.collided { "  COLLISION" } else { "" },
+                log.records()
+            );
+        }
+    };
+    let result = replay(&mut task, &mut policy, (a.cycles, a.seed), &mut print_step);
+    let interlocks = task.plant();
+    let closed = log.close();
+    let summary = result?;
+    closed?;
+    let counts: Vec<String> = interlocks.counts().iter().map(|(k, n)| format!("{k:?} {n}")).collect();
+    outln!(
+        "replayed {} cycles in {:.1} s: {:+.2} mm, {} collisions, closest {} mm to the safety line; interventions: {}; {} records in {}",
+        summary.steps,
+        started.elapsed().as_secs_f64(),
+        1e3 * summary.distance,
+        summary.collisions,
+        if summary.closest.is_finite() { format!("{:.3}", 1e3 * summary.closest) } else { "-".into() },
+        if counts.is_empty() { "none".into() } else { counts.join(", ") },
+        log.records(),
+        a.log.display()
+    );
+    if let Some(why) = summary.ended {
+        outln!("{why}");
+    }
+    Ok(())
+}
+
+/// The in-process twin of `robot` with the arguments' effects and camera.
+fn twin(a: &ReplayArgs, robot: &inchworm::robot::Robot) -> inchworm::Result<SimulatedRobot> {
+    let config = TwinConfig {
+        seed: a.seed,
+        effects: a.twin_effects.clone(),
+        camera_noise_mm: a.camera_noise_mm,
+        position_noise_mm: a.camera_noise_mm,
+        latency_ms: a.latency_ms,
+        drop_frames: a.drop_frames,
+        converter_slew_v_per_s: a.converter_slew,
+        ..TwinConfig::default()
+    };
+    SimulatedRobot::new(robot.clone(), config.options()?, 0.0)
+}
