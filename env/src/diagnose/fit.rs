@@ -1,12 +1,15 @@
 //! Nonlinear least squares through the solver: Levenberg–Marquardt on chosen effect
 //! parameters, with finite-difference Jacobians (warm-started solves make each column cheap),
 //! parameters scaled by their plausible magnitudes and clipped to their prior ranges, and
-//! standard errors from `Jᵀ J` at the optimum.
+//! standard errors from `Jᵀ J` at the optimum. The normal equations are `nalgebra` matrices,
+//! solved by Cholesky.
 
 use super::dataset::Dataset;
 use super::predict::Predictor;
 use crate::effects::EffectStack;
 use crate::error::Result;
+use crate::math::dense;
+use nalgebra::{DMatrix, DVector};
 
 /// A free parameter: `(effect index in the stack, parameter index)`.
 pub type Free = (usize, usize);
@@ -71,6 +74,65 @@ fn scale(stack: &EffectStack, f: Free) -> f64 {
     stack.effects[f.0].effect.info().params[f.1].plausible.abs().max(1e-12)
 }
 
+/// A parameter whose `Jᵀ J` diagonal is at most this fraction of the largest (its column of
+/// `J` below 10⁻⁴ of the strongest) has no influence on the data that a finite difference can
+/// tell from the solver's convergence noise: a massless point mass's position shows 10⁻²⁰ to
+/// 3·10⁻¹¹ here, real parameters of the library's effects 2·10⁻³ and more. It is held where it
+/// is: undamped (`λ·diag(JᵀJ)` is zero there) the Levenberg–Marquardt system would be singular,
+/// and damped by a floor its step would be noise divided by the floor. Its standard error is
+/// infinite.
+pub const NO_INFLUENCE: f64 = 1e-8;
+
+/// What one fit works on: the predictor, the data and which points and parameters count.
+struct Problem<'a> {
+    pred: &'a mut Predictor,
+    data: &'a Dataset,
+    free: &'a [Free],
+    mask: Option<&'a [bool]>,
+    /// The indices of the points `mask` keeps.
+    kept: Vec<usize>,
+}
+
+impl Problem<'_> {
+    fn residuals(&mut self, stack: &EffectStack) -> Result<(Vec<f64>, f64)> {
+        residuals(self.pred, self.data, stack, self.mask)
+    }
+
+    /// `r` at the kept points.
+    fn kept_residual(&self, r: &[f64]) -> DVector<f64> {
+        DVector::from_iterator(self.kept.len(), self.kept.iter().map(|&i| r[i]))
+    }
+
+    /// The Jacobian of the kept residuals in scaled parameters (`∂r/∂(θ/scale)`) by forward
+    /// differences (backward at the top of a prior range), into `jac`.
+    fn jacobian(&mut self, stack: &EffectStack, r: &[f64], step: f64, jac: &mut DMatrix<f64>) -> Result<()> {
+        for (j, &f) in self.free.iter().enumerate() {
+            let h = step * scale(stack, f);
+            let mut trial = stack.clone();
+            let x0 = get(stack, f);
+            let (lo, hi) = stack.effects[f.0].effect.info().params[f.1].prior;
+            let step = if x0 + h <= hi { h } else { -h.min(x0 - lo).max(1e-12 * scale(stack, f)) };
+            set(&mut trial, f, x0 + step);
+            let (rt, _) = self.residuals(&trial)?;
+            let actual = get(&trial, f) - x0;
+            for (row, &i) in self.kept.iter().enumerate() {
+                jac[(row, j)] = if actual != 0.0 { (rt[i] - r[i]) / actual * scale(stack, f) } else { 0.0 };
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The parameters (indices into the free list) with an influence on the data (see
+/// [`NO_INFLUENCE`]); empty when none has.
+fn influential(jtj: &DMatrix<f64>) -> Vec<usize> {
+    let largest = jtj.diagonal().iter().fold(0.0f64, |m, &d| m.max(d));
+    if !(largest > 0.0 && largest.is_finite()) {
+        return Vec::new();
+    }
+    (0..jtj.nrows()).filter(|&k| jtj[(k, k)] > NO_INFLUENCE * largest).collect()
+}
+
 /// Fits the `free` parameters of `start` to `data` (the points of `mask`, all if `None`).
 pub fn fit(
     pred: &mut Predictor,
@@ -80,56 +142,44 @@ pub fn fit(
     mask: Option<&[bool]>,
     options: &FitOptions,
 ) -> Result<Fit> {
+    let kept = (0..data.len()).filter(|&i| mask.is_none_or(|m| m[i])).collect();
+    let mut pb = Problem { pred, data, free, mask, kept };
     let mut stack = start.clone();
-    let (mut r, mut sse) = residuals(pred, data, &stack, mask)?;
+    let (mut r, mut sse) = pb.residuals(&stack)?;
     let mut evaluations = 1;
-    let p = free.len();
-    let keep = |i: usize| mask.is_none_or(|m| m[i]);
     let mut lambda = 1e-3;
-    let mut jac = vec![vec![0.0; r.len()]; p];
+    let mut jac = DMatrix::zeros(pb.kept.len(), free.len());
     for _ in 0..options.max_iterations {
-        if p == 0 {
+        if free.is_empty() {
             break;
         }
-        // Jacobian of the residual in scaled parameters (∂r/∂(θ/scale)).
-        for (j, &f) in free.iter().enumerate() {
-            let h = options.step * scale(&stack, f);
-            let mut trial = stack.clone();
-            let x0 = get(&stack, f);
-            let (lo, hi) = stack.effects[f.0].effect.info().params[f.1].prior;
-            let step = if x0 + h <= hi { h } else { -h.min(x0 - lo).max(1e-12 * scale(&stack, f)) };
-            set(&mut trial, f, x0 + step);
-            let (rt, _) = residuals(pred, data, &trial, mask)?;
-            evaluations += 1;
-            let actual = get(&trial, f) - x0;
-            for (jv, (a, b)) in jac[j].iter_mut().zip(rt.iter().zip(&r)) {
-                *jv = if actual != 0.0 { (a - b) / actual * scale(&stack, f) } else { 0.0 };
-            }
+        pb.jacobian(&stack, &r, options.step, &mut jac)?;
+        evaluations += free.len();
+        // The normal equations of the parameters with an influence; λ·diag(JᵀJ) is positive there.
+        let jtj_all = jac.tr_mul(&jac);
+        let active = influential(&jtj_all);
+        if active.is_empty() {
+            break;
         }
-        let (jtj, jtr) = normal_equations(&jac, &r, &keep);
+        let jtj = jtj_all.select_rows(&active).select_columns(&active);
+        let gradient = jac.select_columns(&active).tr_mul(&pb.kept_residual(&r));
         let mut improved = false;
         for _ in 0..8 {
-            let mut a = jtj.clone();
-            for k in 0..p {
-                a[k * p + k] += lambda * jtj[k * p + k].max(1e-30);
-            }
-            let mut delta: Vec<f64> = jtr.iter().map(|v| -v).collect();
-            if !crate::math::dense::solve_in_place(&mut a, &mut delta, p) {
+            let damped = &jtj + DMatrix::from_diagonal(&(jtj.diagonal() * lambda));
+            let Some(delta) = dense::solve_spd(damped, &-&gradient) else {
                 lambda *= 10.0;
                 continue;
-            }
+            };
             let mut trial = stack.clone();
-            for (k, &f) in free.iter().enumerate() {
-                let x = get(&stack, f) + delta[k] * scale(&stack, f);
-                set(&mut trial, f, x);
+            for (&k, d) in active.iter().zip(delta.iter()) {
+                let f = free[k];
+                set(&mut trial, f, get(&stack, f) + d * scale(&stack, f));
             }
-            let (rt, st) = residuals(pred, data, &trial, mask)?;
+            let (rt, st) = pb.residuals(&trial)?;
             evaluations += 1;
             if st < sse {
                 let gain = (sse - st) / sse.max(1e-300);
-                stack = trial;
-                r = rt;
-                sse = st;
+                (stack, r, sse) = (trial, rt, st);
                 lambda = (lambda / 3.0).max(1e-9);
                 improved = gain > options.tolerance;
                 break;
@@ -140,57 +190,69 @@ pub fn fit(
             break;
         }
     }
-    let std_errors = standard_errors(&jac, &r, &keep, free, &stack, sse);
+    let std_errors = standard_errors(&jac, free, &stack, sse);
     Ok(Fit { stack, sse, residual: r, std_errors, evaluations })
 }
 
-/// `Jᵀ J` (row-major) and `Jᵀ r` over the kept points.
-fn normal_equations(jac: &[Vec<f64>], r: &[f64], keep: &dyn Fn(usize) -> bool) -> (Vec<f64>, Vec<f64>) {
-    let p = jac.len();
-    let mut jtj = vec![0.0; p * p];
-    let mut jtr = vec![0.0; p];
-    for i in (0..r.len()).filter(|&i| keep(i)) {
-        for a in 0..p {
-            jtr[a] += jac[a][i] * r[i];
-            for b in a..p {
-                jtj[a * p + b] += jac[a][i] * jac[b][i];
-            }
-        }
+/// Standard errors `sqrt(diag(σ̂² (JᵀJ)⁻¹))` in the parameters' own units, `J` over the kept
+/// points. A parameter without influence ([`NO_INFLUENCE`]) is unidentified: infinite, and left
+/// out of the others' covariance; if the rest is still singular, all are infinite.
+fn standard_errors(jac: &DMatrix<f64>, free: &[Free], stack: &EffectStack, sse: f64) -> Vec<f64> {
+    let (n, p) = jac.shape();
+    let mut out = vec![f64::INFINITY; p];
+    if p == 0 {
+        return out;
     }
-    for a in 0..p {
-        for b in 0..a {
-            jtj[a * p + b] = jtj[b * p + a];
-        }
+    let jtj = jac.tr_mul(jac);
+    let identified = influential(&jtj);
+    let Some(inverse) = jtj.select_rows(&identified).select_columns(&identified).cholesky().map(|c| c.inverse()) else {
+        return out;
+    };
+    let s2 = sse / n.saturating_sub(p).max(1) as f64;
+    for (row, &k) in identified.iter().enumerate() {
+        out[k] = (s2 * inverse[(row, row)]).max(0.0).sqrt() * scale(stack, free[k]);
     }
-    (jtj, jtr)
+    out
 }
 
-/// Standard errors `sqrt(diag(σ̂² (JᵀJ)⁻¹))` in the parameters' own units.
-fn standard_errors(
-    jac: &[Vec<f64>],
-    r: &[f64],
-    keep: &dyn Fn(usize) -> bool,
-    free: &[Free],
-    stack: &EffectStack,
-    sse: f64,
-) -> Vec<f64> {
-    let p = free.len();
-    if p == 0 {
-        return Vec::new();
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diagnose::synth::{synthesize, SynthOptions};
+    use crate::effects::AppliedEffect;
+    use crate::robot::Robot;
+
+    fn stack(specs: &[&str]) -> EffectStack {
+        EffectStack::new(specs.iter().map(|s| AppliedEffect::parse(s).unwrap()).collect())
     }
-    let n = (0..r.len()).filter(|&i| keep(i)).count();
-    let s2 = sse / (n.saturating_sub(p)).max(1) as f64;
-    let (jtj, _) = normal_equations(jac, r, keep);
-    (0..p)
-        .map(|k| {
-            let mut a = jtj.clone();
-            let mut e = vec![0.0; p];
-            e[k] = 1.0;
-            if crate::math::dense::solve_in_place(&mut a, &mut e, p) {
-                (s2 * e[k]).max(0.0).sqrt() * scale(stack, free[k])
-            } else {
-                f64::INFINITY
-            }
-        })
-        .collect()
+
+    /// A massless point mass's position moves nothing (a zero column of `J` up to solver
+    /// convergence noise, a zero row and column of `JᵀJ`): with `λ·diag(JᵀJ)` alone the LM system was
+    /// singular and no step was taken, so the precurvature beside it was never fitted. Now it
+    /// is fitted, the dead parameter is held where it was and its standard error is infinite.
+    #[test]
+    fn a_parameter_without_influence_does_not_stop_the_fit() {
+        let robot = Robot::default_robot();
+        let truth = stack(&["precurvature:kappa0_per_m=0.3"]);
+        let options = SynthOptions { shots: 8, points: 40, ..SynthOptions::default() };
+        let (train, _) = synthesize(&robot, &truth, &options).unwrap();
+        let data = Dataset::new(&train, robot.actuator_count()).unwrap();
+        let mut pred = Predictor::new(&robot).unwrap();
+        let start = stack(&["precurvature:kappa0_per_m=0", "point_mass:mass_kg=0,s_m=0.2"]);
+        let free = [(0, 0), (1, 1)];
+        let f = fit(&mut pred, &data, &start, &free, None, &FitOptions::default()).unwrap();
+        let kappa = f.stack.effects[0].params[0];
+        assert!((kappa - 0.3).abs() < 0.01, "kappa0 fitted {kappa}");
+        assert_eq!(f.stack.effects[1].params[1], 0.2, "the dead parameter moved");
+        assert!(f.std_errors[1].is_infinite(), "{:?}", f.std_errors);
+        assert!(f.std_errors[0] > 0.0 && f.std_errors[0] < 0.01, "{:?}", f.std_errors);
+    }
+
+    #[test]
+    fn parameters_without_influence_are_told_apart() {
+        let jtj = DMatrix::from_row_slice(3, 3, &[4.0, 0.0, 1.0, 0.0, 1e-10, 0.0, 1.0, 0.0, 1e-6]);
+        assert_eq!(influential(&jtj), vec![0, 2]);
+        assert!(influential(&DMatrix::zeros(2, 2)).is_empty());
+        assert!(influential(&DMatrix::from_element(1, 1, f64::NAN)).is_empty());
+    }
 }

@@ -3,6 +3,8 @@
 //! and a catch-all on top of the physics. `α` is piecewise constant on bins of x.
 
 use super::dataset::Dataset;
+use crate::math::dense;
+use nalgebra::{DMatrix, DVector, DVectorView};
 
 /// Number of x bins of α.
 pub const BINS: usize = 25;
@@ -19,33 +21,28 @@ fn bin(x: f64, length: f64) -> usize {
 }
 
 impl Lms {
-    /// Fits α to `residual` on the points of `data` selected by `mask` (ridge-regularised so
-    /// bins with few or degenerate voltages stay finite).
+    /// Fits α to `residual` on the points of `data` selected by `mask`: per bin, the ridge
+    /// regularised normal equations `(VᵀV + ρI) α = Vᵀr` (`ρ` = 10⁻⁶ of the trace, at least
+    /// 10⁻⁶ V², so bins with few or degenerate voltages stay finite), solved by Cholesky; a bin
+    /// without points keeps α = 0.
     pub fn fit(data: &Dataset, residual: &[f64], length: f64, mask: Option<&[bool]>) -> Lms {
         let n = data.volts.first().map_or(0, |v| v.len());
-        let mut alpha = vec![vec![0.0; n]; BINS];
-        let mut a = vec![vec![0.0; n * n]; BINS];
-        let mut b = vec![vec![0.0; n]; BINS];
+        let mut normal = vec![DMatrix::<f64>::zeros(n, n); BINS];
+        let mut rhs = vec![DVector::<f64>::zeros(n); BINS];
         for i in (0..data.len()).filter(|&i| mask.is_none_or(|m| m[i])) {
             let k = bin(data.x[i], length);
-            let v = &data.volts[data.shot_of[i]];
-            for p in 0..n {
-                b[k][p] += v[p] * residual[i];
-                for q in 0..n {
-                    a[k][p * n + q] += v[p] * v[q];
-                }
-            }
+            let v = DVectorView::from_slice(&data.volts[data.shot_of[i]], n);
+            normal[k].ger(1.0, &v, &v, 1.0);
+            rhs[k].axpy(residual[i], &v, 1.0);
         }
-        for k in 0..BINS {
-            let ridge = 1e-6 * (0..n).map(|p| a[k][p * n + p]).sum::<f64>().max(1.0);
-            for p in 0..n {
-                a[k][p * n + p] += ridge;
-            }
-            let mut rhs = b[k].clone();
-            if crate::math::dense::solve_in_place(&mut a[k], &mut rhs, n) {
-                alpha[k] = rhs;
-            }
-        }
+        let alpha = normal
+            .into_iter()
+            .zip(&rhs)
+            .map(|(a, b)| {
+                let ridge = 1e-6 * a.trace().max(1.0);
+                dense::solve_spd(a + DMatrix::identity(n, n) * ridge, b).map_or(vec![0.0; n], |x| x.as_slice().to_vec())
+            })
+            .collect();
         Lms { length, alpha }
     }
 
@@ -58,9 +55,48 @@ impl Lms {
             })
             .collect()
     }
+}
 
-    /// `‖α‖`, for showing how much the calibration has to absorb.
-    pub fn norm(&self) -> f64 {
-        self.alpha.iter().flatten().map(|a| a * a).sum::<f64>().sqrt()
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::measure::{Measurements, Point, Session, Shot};
+
+    /// Residuals that are exactly `α(x)ᵀV` for a known α (one value per bin and actuator)
+    /// are fitted back, and bins without points stay 0. The ridge (10⁻⁶ of the trace) biases
+    /// the weakest voltage direction by about trace/λ_min · 10⁻⁶ ≈ 2·10⁻⁵ here.
+    #[test]
+    fn recovers_a_known_calibration() {
+        let length = 0.5;
+        let truth = |k: usize, p: usize| 1e-6 * (k as f64 - 10.0) * (p as f64 + 1.0);
+        let shots: Vec<Shot> = (0..12)
+            .map(|i| Shot {
+                shot: i,
+                time_s: i as f64,
+                volts: (0..5).map(|p| 100.0 * (((i * 7 + p as i64 * 3) % 11) as f64 - 5.0)).collect(),
+                temperature_c: None,
+                // Points in the first 20 of the 25 bins only.
+                points: (0..40).map(|j| Point { x: 0.4 * (j as f64 + 0.5) / 40.0, y: 0.0, sigma: None }).collect(),
+            })
+            .collect();
+        let m = Measurements { sessions: vec![Session { name: "s".into(), shots }], warnings: vec![] };
+        let data = Dataset::new(&m, 5).unwrap();
+        let residual: Vec<f64> = (0..data.len())
+            .map(|i| {
+                let k = bin(data.x[i], length);
+                (0..5).map(|p| truth(k, p) * data.volts[data.shot_of[i]][p]).sum()
+            })
+            .collect();
+        let lms = Lms::fit(&data, &residual, length, None);
+        for k in 0..BINS {
+            for p in 0..5 {
+                let want = if k < 20 { truth(k, p) } else { 0.0 };
+                let got = lms.alpha[k][p];
+                assert!((got - want).abs() <= 1e-4 * want.abs() + 1e-15, "bin {k} actuator {p}: {got} vs {want}");
+            }
+        }
+        let correction = lms.correction(&data);
+        let largest = residual.iter().fold(0.0f64, |m, r| m.max(r.abs()));
+        assert!(correction.iter().zip(&residual).all(|(c, r)| (c - r).abs() < 1e-4 * largest));
     }
 }

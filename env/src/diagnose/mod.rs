@@ -1,24 +1,29 @@
 //! Model versus measurement: find the missing physical effect, add it, watch the error fall.
 //!
-//! The diagnosis of a measurement file runs: the noise floor (from repeats, or an estimate
+//! The diagnosis of a measurement file runs: the noise floor (from repeats, robust to outlier
+//! pairs and to the noise's own correlation along x, with its uncertainty; or an estimate
 //! stated as such); the base model's error on train and held-out data, localised along the
 //! body and by contact, and symptoms across shots; a ranking of the library's effects by
-//! their signatures through the solver, a nonlinear refit of the leading candidates and a
-//! BIC-on-effective-sample-size rule confirmed on the held-out file, with a backward pass; the
-//! selected effects refit, with before/after errors; the paper's `α(x)ᵀV` calibration as the
-//! generic baseline; and whether structure remains unexplained.
+//! their signatures (both signs) through the solver, a nonlinear refit of every candidate the
+//! screening does not find irrelevant and a BIC-on-effective-sample-size rule with a held-out
+//! veto that tolerates noise, with a repeated backward pass — all on robust residuals, outlier
+//! shots left out ([`robust`]); the selected effects refit, with before/after errors; the
+//! paper's `α(x)ᵀV` calibration as the generic baseline; and whether structure remains
+//! unexplained, judged against the noise's own statistics ([`verdict`]).
 
-pub mod dataset;
-pub mod fit;
-pub mod html;
-pub mod lms;
-pub mod noise;
-pub mod plots;
-pub mod predict;
-pub mod report;
-pub mod select;
-pub mod symptoms;
-pub mod synth;
+pub(crate) mod dataset;
+pub(crate) mod fit;
+pub(crate) mod html;
+pub(crate) mod lms;
+pub(crate) mod noise;
+pub(crate) mod plots;
+pub(crate) mod predict;
+pub(crate) mod report;
+pub(crate) mod robust;
+pub(crate) mod select;
+pub(crate) mod symptoms;
+pub(crate) mod synth;
+pub(crate) mod verdict;
 
 use crate::effects::{AppliedEffect, Effect, EffectStack};
 use crate::error::Result;
@@ -28,8 +33,12 @@ use dataset::Dataset;
 use predict::Predictor;
 use std::sync::Arc;
 
-pub use report::Diagnosis;
+pub use html::write_report;
+pub use noise::NoiseSource;
+pub use predict::{elastica_height_at_x, s_at_x};
+pub use report::{Diagnosis, Errors, RankedEffect};
 pub use select::SelectOptions;
+pub use synth::{synthesize, SynthOptions};
 
 /// What to diagnose with.
 #[derive(Clone, Debug, Default)]
@@ -70,6 +79,28 @@ pub fn with_history(train: &Measurements, test: &Measurements, actuators: usize)
     Ok((data, mask))
 }
 
+/// The model's predictions of every measured point (all arrays one entry per point, m).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Predictions {
+    /// Point x (m from the back end, the camera view).
+    pub x: Vec<f64>,
+    /// Measured height (m).
+    pub measured: Vec<f64>,
+    /// The model's height at the point (m).
+    pub model: Vec<f64>,
+    /// Shot of each point (0-based, in file order).
+    pub shot: Vec<usize>,
+}
+
+/// Predicts every point of `measurements` with `robot`'s model under `effects` (each shot
+/// solved at its voltages, with the effects' history where they need one).
+pub fn predict_measurements(robot: &Robot, measurements: &Measurements, effects: &EffectStack) -> Result<Predictions> {
+    let data = Dataset::new(measurements, robot.actuator_count())?;
+    let mut model = Vec::new();
+    Predictor::new(robot)?.predict(&data, effects, &mut model)?;
+    Ok(Predictions { x: data.x, measured: data.y, model, shot: data.shot_of })
+}
+
 /// Diagnoses `train` (and `test`, a held-out file) against `robot`'s model; `progress`
 /// hears what is being done.
 pub fn diagnose(
@@ -101,6 +132,7 @@ pub fn diagnose(
         train_pred: &mut train_pred,
         test_pred: &mut test_pred,
         n_eff,
+        floor,
     };
     let base = EffectStack::default();
     let (base_r, _) = fit::residuals(pb.train_pred, &train_data, &base, None)?;
@@ -111,7 +143,7 @@ pub fn diagnose(
         })
         .collect();
     let localisation = symptoms::localise(&train_data, &base_r, &in_contact, robot.length(), n_act);
-    let symptom_list = symptoms::symptoms(&train_data, &base_r, floor.variance, &localisation);
+    let symptom_list = symptoms::symptoms(&train_data, &base_r, &floor, &localisation);
     let start = EffectStack::new(options.forced.clone());
     let selection = select::select(&mut pb, &start, &library, &options.select, progress)?;
     report::assemble(report::Inputs {
@@ -122,7 +154,6 @@ pub fn diagnose(
         test_pred: pb.test_pred,
         floor,
         n_eff,
-        base_residual: &base_r,
         localisation,
         symptoms: symptom_list,
         selection,

@@ -5,7 +5,7 @@
 use super::dataset::Dataset;
 use crate::beam::{Shape, ShapeProblem, ShapeSolver, SolverOptions};
 use crate::effects::{EffectStack, ShotContext};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::robot::Robot;
 
 /// The arc length where a small-slope shape reaches horizontal distance `x` from its back end
@@ -51,6 +51,10 @@ pub struct Predictor {
     volts: Vec<Vec<f64>>,
     /// Shape solves done (for reports and benchmarks).
     pub solves: usize,
+    /// Shots whose elastica solve failed (warm and cold) and that were predicted by the
+    /// small-slope shape instead: a failed solve costs that shot's accuracy, not the whole
+    /// candidate.
+    pub fallbacks: usize,
 }
 
 impl Predictor {
@@ -65,22 +69,13 @@ impl Predictor {
             elastica: Vec::new(),
             volts: Vec::new(),
             solves: 0,
+            fallbacks: 0,
         })
-    }
-
-    /// The robot.
-    pub fn robot(&self) -> &Robot {
-        &self.robot
     }
 
     /// The small-slope shapes of the last prediction, per shot.
     pub fn shapes(&self) -> &[Shape] {
         &self.shapes
-    }
-
-    /// The effective voltages of the last prediction, per shot.
-    pub fn effective_voltages(&self) -> &[Vec<f64>] {
-        &self.volts
     }
 
     /// Predicts every point of `data` under `effects` into `out` (m).
@@ -99,24 +94,38 @@ impl Predictor {
         for shot in 0..data.shots() {
             let ctx = ShotContext { time_s: data.time_s[shot], temperature_c: data.temperature_c[shot] };
             effects.problem_into(&self.robot, &self.volts[shot], &ctx, &mut self.problem)?;
-            self.solver.solve_into(&self.problem, &mut self.shapes[shot])?;
+            if self.problem.ground.as_ref().is_some_and(|g| g.adhesion() > 0.0) {
+                // With adhesion the equilibrium depends on where the search starts (a peeled
+                // edge is held where it is): always from the cold start, so the prediction is
+                // a function of the inputs alone and a fit, its BIC and the report agree.
+                self.solver.solve_cold_into(&self.problem, &mut self.shapes[shot])?;
+            } else {
+                self.solver.solve_into(&self.problem, &mut self.shapes[shot])?;
+            }
             self.solves += 1;
             if weight > 0.0 {
                 let warm = self.elastica[shot].take();
                 let options = crate::elastica::ElasticaOptions::default();
-                // A warm start that fails is retried cold before the shot is reported.
-                let solved = crate::elastica::solve_elastica(&self.problem, &options, warm.as_ref())
-                    .or_else(|e| {
-                        if warm.is_some() {
-                            crate::elastica::solve_elastica(&self.problem, &options, None)
-                        } else {
-                            Err(e)
-                        }
-                    })
-                    .map_err(|e| {
-                        Error::NonConvergence(format!("shot {} at {:?} V: {e}", shot + 1, self.volts[shot]))
-                    })?;
-                self.elastica[shot] = Some(solved);
+                // A warm start that fails is retried cold; a shot that fails both is predicted
+                // by its small-slope shape (and counted) rather than failing the prediction.
+                let solved = crate::elastica::solve_elastica(&self.problem, &options, warm.as_ref()).or_else(|e| {
+                    if warm.is_some() {
+                        crate::elastica::solve_elastica(&self.problem, &options, None)
+                    } else {
+                        Err(e)
+                    }
+                });
+                match solved {
+                    Ok(e) => self.elastica[shot] = Some(e),
+                    Err(e) => {
+                        tracing::debug!(
+                            "shot {} at {:?} V: elastica failed ({e}): small-slope",
+                            shot + 1,
+                            self.volts[shot]
+                        );
+                        self.fallbacks += 1;
+                    }
+                }
             }
             let small = &self.shapes[shot];
             let exact = self.elastica[shot].as_ref().filter(|_| weight > 0.0);
@@ -132,5 +141,33 @@ impl Predictor {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::diagnose::synth::{synthesize, SynthOptions};
+    use crate::effects::AppliedEffect;
+
+    /// With adhesion the prediction does not depend on what the predictor solved before (its
+    /// warm starts): the same parameters give the same heights, bit for bit.
+    #[test]
+    fn adhesion_predictions_do_not_depend_on_the_warm_start() {
+        let robot = Robot::default_robot();
+        let options = SynthOptions { shots: 12, points: 40, ..SynthOptions::default() };
+        let (train, _) = synthesize(&robot, &EffectStack::default(), &options).unwrap();
+        let data = Dataset::new(&train, robot.actuator_count()).unwrap();
+        let stack = |spec: &str| EffectStack::new(vec![AppliedEffect::parse(spec).unwrap()]);
+        let sticky = stack("adhesion:energy_j_per_m2=0.1");
+        let (mut fresh, mut fresh_y) = (Predictor::new(&robot).unwrap(), Vec::new());
+        fresh.predict(&data, &sticky, &mut fresh_y).unwrap();
+        let (mut used, mut y) = (Predictor::new(&robot).unwrap(), Vec::new());
+        for other in ["adhesion:energy_j_per_m2=0.3", "precurvature:kappa0_per_m=-0.5", "adhesion:energy_j_per_m2=0.01"]
+        {
+            used.predict(&data, &stack(other), &mut y).unwrap();
+        }
+        used.predict(&data, &sticky, &mut y).unwrap();
+        assert_eq!(y, fresh_y);
     }
 }

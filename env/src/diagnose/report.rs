@@ -8,8 +8,10 @@ use super::fit::residuals;
 use super::lms::Lms;
 use super::noise::NoiseFloor;
 use super::predict::Predictor;
+use super::robust::{shot_label, without_shots};
 use super::select::{Candidate, Selection};
 use super::symptoms::{Localisation, Symptom};
+use super::verdict::{judge, Residual, Verdict};
 use crate::effects::{AppliedEffect, EffectStack};
 use crate::error::Result;
 use crate::robot::Robot;
@@ -25,11 +27,16 @@ pub struct Errors {
     pub test_mse_mm2: Option<f64>,
 }
 
-/// One ranked effect.
+/// One ranked or fitted effect.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RankedEffect {
     /// Canonical name.
     pub effect: String,
+    /// True for an effect the user forced in (`--add`, `add=`): not ranked or selected but
+    /// refit with the forced set over the base model, whose ΔBIC, explained share and errors
+    /// it reports (shared by all forced effects; no linear screening, `delta_bic_linear` is
+    /// null).
+    pub forced: bool,
     /// Fitted parameters (SI, names carry units).
     pub params: BTreeMap<String, f64>,
     /// Their standard errors.
@@ -49,6 +56,11 @@ pub struct RankedEffect {
     pub confusable_with: Vec<String>,
     /// The experiment that would separate them.
     pub separating_experiment: String,
+    /// The held-out rise with it added, in χ² units on the held-out block's effective sample
+    /// size (negative: a fall).
+    pub held_out_rise_chi2: Option<f64>,
+    /// Vetoed: the held-out error rose beyond the noise's tolerance.
+    pub vetoed: bool,
 }
 
 /// The paper's `α(x)ᵀV` calibration as a baseline.
@@ -67,10 +79,21 @@ pub struct LmsBaseline {
 pub struct Diagnosis {
     /// Noise variance (mm²).
     pub noise_floor_mm2: f64,
+    /// Its standard error (mm²).
+    pub noise_floor_se_mm2: f64,
     /// How the noise floor was found (`repeats`, `stated`, or `roughness`: an upper bound).
     pub noise_source: super::noise::NoiseSource,
     /// Spatial correlation length of the noise (mm).
     pub noise_correlation_mm: f64,
+    /// Lag-1 autocorrelation of the noise between neighbouring points.
+    pub noise_lag1: f64,
+    /// Repeat pairs used for the floor, and left out as not pure noise.
+    pub noise_pairs: (usize, usize),
+    /// Outlier shots of the train file under the final model (`session#shot`), left out of
+    /// the errors and verdicts ([`super::robust`] states the rule).
+    pub outlier_shots: Vec<String>,
+    /// Outlier shots of the held-out file.
+    pub held_out_outlier_shots: Vec<String>,
     /// Train points and their effective number for BIC.
     pub points: (usize, f64),
     /// The base model's errors.
@@ -91,9 +114,12 @@ pub struct Diagnosis {
     pub tentative: Vec<String>,
     /// Dropped by the backward pass.
     pub dropped: Vec<String>,
+    /// Swapped by the swap pass (`old → new`).
+    pub swapped: Vec<String>,
     /// Candidates left out because the model could not evaluate them (name, why).
     pub skipped: Vec<(String, String)>,
-    /// The selected effects with their fitted parameters.
+    /// The forced effects (marked `forced`), then the selected ones, with their fitted
+    /// parameters.
     pub fitted: Vec<RankedEffect>,
     /// Errors with the selected effects refit.
     pub after: Errors,
@@ -101,10 +127,15 @@ pub struct Diagnosis {
     pub lms: LmsBaseline,
     /// True when what remains is above the noise floor or structured.
     pub unexplained_structure: bool,
+    /// The tests behind it.
+    pub verdict: Verdict,
     /// Held-out (or train) MSE after, over the noise floor.
     pub chi2_after: f64,
-    /// Model evaluations and wall time.
+    /// Model evaluations.
     pub evaluations: usize,
+    /// Shot predictions whose elastica solve failed and fell back to the small-slope shape
+    /// (over all evaluations): each costs one shot's accuracy in one evaluation.
+    pub solver_fallbacks: usize,
     /// Seconds the diagnosis took.
     pub seconds: f64,
 }
@@ -125,8 +156,6 @@ pub struct Inputs<'a> {
     pub floor: NoiseFloor,
     /// Effective sample size.
     pub n_eff: f64,
-    /// Base residual.
-    pub base_residual: &'a [f64],
     /// Localisation.
     pub localisation: Localisation,
     /// Symptoms.
@@ -147,16 +176,28 @@ fn mse_mm2(sse: f64, n: usize) -> f64 {
     1e6 * sse / n.max(1) as f64
 }
 
+/// The train points that count (outlier shots left out), and the held-out ones.
+fn masks(inp: &Inputs) -> (Vec<bool>, Option<Vec<bool>>) {
+    let (train_out, test_out) = &inp.selection.outliers;
+    let train = without_shots(inp.train, None, train_out);
+    (train, inp.test.map(|(d, m)| without_shots(d, Some(m), test_out)))
+}
+
+fn count(mask: &[bool]) -> usize {
+    mask.iter().filter(|b| **b).count()
+}
+
 fn errors(inp: &mut Inputs, stack: &EffectStack) -> Result<Errors> {
-    let (_, sse) = residuals(inp.train_pred, inp.train, stack, None)?;
-    let test = match inp.test {
-        Some((d, m)) => {
+    let (train_mask, test_mask) = masks(inp);
+    let (_, sse) = residuals(inp.train_pred, inp.train, stack, Some(&train_mask))?;
+    let test = match (inp.test, &test_mask) {
+        (Some((d, _)), Some(m)) => {
             let (_, s) = residuals(inp.test_pred, d, stack, Some(m))?;
-            Some(mse_mm2(s, m.iter().filter(|b| **b).count()))
+            Some(mse_mm2(s, count(m)))
         }
-        None => None,
+        _ => None,
     };
-    Ok(Errors { train_mse_mm2: mse_mm2(sse, inp.train.len()), test_mse_mm2: test })
+    Ok(Errors { train_mse_mm2: mse_mm2(sse, count(&train_mask)), test_mse_mm2: test })
 }
 
 fn cosine(a: &[f64], b: &[f64]) -> f64 {
@@ -169,13 +210,15 @@ fn cosine(a: &[f64], b: &[f64]) -> f64 {
     }
 }
 
-fn ranked(c: &Candidate, round: &[Candidate], floor: f64, n: usize, test_n: usize) -> RankedEffect {
+fn ranked(c: &Candidate, round: &[Candidate], floor: f64) -> RankedEffect {
+    let (n, test_n) = c.points;
     let e = &c.fit.stack.effects[c.free[0].0];
     let info = e.effect.info();
     let mut params = BTreeMap::new();
     let mut std_errors = BTreeMap::new();
     let mut at_bound = Vec::new();
-    let offset = c.fit.std_errors.len() - c.free.len();
+    // The fit's standard errors run over every parameter of its stack, effect by effect.
+    let offset: usize = c.fit.stack.effects[..c.free[0].0].iter().map(|e| e.params.len()).sum();
     for (k, p) in info.params.iter().enumerate() {
         let v = e.params[k];
         params.insert(p.name.clone(), v);
@@ -198,6 +241,7 @@ fn ranked(c: &Candidate, round: &[Candidate], floor: f64, n: usize, test_n: usiz
     }
     RankedEffect {
         effect: c.name.clone(),
+        forced: false,
         params,
         std_errors,
         at_prior_bound: at_bound,
@@ -210,76 +254,115 @@ fn ranked(c: &Candidate, round: &[Candidate], floor: f64, n: usize, test_n: usiz
         },
         confusable_with: confusable,
         separating_experiment: info.separating_experiment.clone(),
+        held_out_rise_chi2: c.held_out_rise_chi2,
+        vetoed: c.vetoed,
+    }
+}
+
+/// The `α(x)ᵀV` calibration fitted to the train residual of `stack`: the errors with it
+/// added, and the share of the train residual it absorbs.
+fn with_lms(inp: &mut Inputs, stack: &EffectStack) -> Result<(Errors, f64)> {
+    let (train_mask, test_mask) = masks(inp);
+    let (r, sse) = residuals(inp.train_pred, inp.train, stack, Some(&train_mask))?;
+    let lms = Lms::fit(inp.train, &r, inp.robot.length(), Some(&train_mask));
+    let c = lms.correction(inp.train);
+    let sq = |r: &[f64], c: &[f64], m: &[bool]| -> f64 {
+        (0..r.len()).filter(|&i| m[i]).map(|i| (r[i] - c[i]) * (r[i] - c[i])).sum()
+    };
+    let sse_lms = sq(&r, &c, &train_mask);
+    let test = match (inp.test, &test_mask) {
+        (Some((d, _)), Some(m)) => {
+            let (rt, _) = residuals(inp.test_pred, d, stack, Some(m))?;
+            Some(mse_mm2(sq(&rt, &lms.correction(d), m), count(m)))
+        }
+        _ => None,
+    };
+    let errors = Errors { train_mse_mm2: mse_mm2(sse_lms, count(&train_mask)), test_mse_mm2: test };
+    Ok((errors, 1.0 - sse_lms / sse.max(1e-300)))
+}
+
+/// What remains after the selection: its χ² (held-out, else train, MSE over the noise floor)
+/// and the verdict on it ([`super::verdict`]).
+fn remaining(inp: &mut Inputs, stack: &EffectStack, after: &Errors) -> Result<(f64, Verdict)> {
+    let (train_mask, test_mask) = masks(inp);
+    let (r, _) = residuals(inp.train_pred, inp.train, stack, None)?;
+    let shapes = inp.train_pred.shapes();
+    let data = inp.train;
+    let in_contact: Vec<bool> = (0..data.len())
+        .map(|i| {
+            let shape = &shapes[data.shot_of[i]];
+            shape.height(super::predict::s_at_x(shape, data.x[i])) < 2e-5
+        })
+        .collect();
+    let held_out = match (inp.test, &test_mask) {
+        (Some((d, _)), Some(m)) => Some((d, residuals(inp.test_pred, d, stack, None)?.0, m)),
+        _ => None,
+    };
+    let train = Residual { data, r: &r, keep: &train_mask };
+    let held = held_out.as_ref().map(|(d, r, m)| Residual { data: d, r, keep: m });
+    let robot = inp.robot;
+    let spans = robot.actuator_count();
+    let span_of = |x: f64| ((x / robot.length() * spans as f64) as usize).min(spans - 1);
+    let verdict = judge(&train, held.as_ref(), &inp.floor, &in_contact, span_of, spans);
+    let chi2 = after.test_mse_mm2.unwrap_or(after.train_mse_mm2) / (1e6 * inp.floor.variance).max(1e-12);
+    Ok((chi2, verdict))
+}
+
+/// The selected effects that are only tentative labels. Labels are only as good as the
+/// model they complete: when the held-out error stays well above the noise floor (χ² >
+/// [`CONFIDENT_CHI2`]), something the library lacks is there and every label is tentative;
+/// with milder leftovers, only effects that explained little are.
+fn tentative(selected: &[String], fitted: &[RankedEffect], chi2: f64, unexplained: bool) -> Vec<String> {
+    if chi2 > CONFIDENT_CHI2 {
+        selected.to_vec()
+    } else if unexplained {
+        fitted.iter().filter(|f| !f.forced && f.explained_fraction < 0.5).map(|f| f.effect.clone()).collect()
+    } else {
+        Vec::new()
     }
 }
 
 /// Assembles the diagnosis.
 pub fn assemble(mut inp: Inputs) -> Result<Diagnosis> {
-    let n = inp.train.len();
-    let test_n = inp.test.map_or(0, |(_, m)| m.iter().filter(|b| **b).count());
     let floor = inp.floor.variance;
     let base = errors(&mut inp, &EffectStack::default())?;
     let stack = inp.selection.stack.clone();
     let after = errors(&mut inp, &stack)?;
     let rounds: Vec<Vec<RankedEffect>> =
-        inp.selection.rounds.iter().map(|r| r.iter().map(|c| ranked(c, r, floor, n, test_n)).collect()).collect();
-    // The fitted selected effects: the accepted candidate of each round (last fit values).
+        inp.selection.rounds.iter().map(|r| r.iter().map(|c| ranked(c, r, floor)).collect()).collect();
     let forced: Vec<String> = inp.forced.iter().map(|e| e.name().to_string()).collect();
     let selected: Vec<String> =
         stack.effects.iter().map(|e| e.name().to_string()).filter(|n| !forced.contains(n)).collect();
-    // Each round that accepted an effect accepted its best candidate (the first).
-    let fitted: Vec<RankedEffect> =
-        rounds.iter().filter_map(|r| r.first()).filter(|r| selected.contains(&r.effect)).cloned().collect();
-    // The α(x)ᵀV baseline on the base and on the final residual.
-    let length = inp.robot.length();
-    let lms_errors = |inp: &mut Inputs, stack: &EffectStack| -> Result<(Errors, f64)> {
-        let (r, sse) = residuals(inp.train_pred, inp.train, stack, None)?;
-        let lms = Lms::fit(inp.train, &r, length, None);
-        let c = lms.correction(inp.train);
-        let sse_lms: f64 = r.iter().zip(&c).map(|(a, b)| (a - b) * (a - b)).sum();
-        let test = match inp.test {
-            Some((d, m)) => {
-                let (rt, _) = residuals(inp.test_pred, d, stack, Some(m))?;
-                let ct = lms.correction(d);
-                let s: f64 = (0..d.len()).filter(|&i| m[i]).map(|i| (rt[i] - ct[i]) * (rt[i] - ct[i])).sum();
-                Some(mse_mm2(s, test_n))
-            }
-            None => None,
-        };
-        Ok((Errors { train_mse_mm2: mse_mm2(sse_lms, n), test_mse_mm2: test }, 1.0 - sse_lms / sse.max(1e-300)))
-    };
-    let (base_plus_lms, share) = lms_errors(&mut inp, &EffectStack::default())?;
-    let (after_plus_lms, _) = lms_errors(&mut inp, &stack)?;
-    // What remains: above the floor, or structured along x.
-    let (r_after, _) = residuals(inp.train_pred, inp.train, &stack, None)?;
-    let (mut num, mut den) = (0.0, 0.0);
-    for p in &inp.train.points {
-        let v = &r_after[p.clone()];
-        num += v.windows(2).map(|w| w[0] * w[1]).sum::<f64>();
-        den += v.iter().map(|x| x * x).sum::<f64>();
-    }
-    let lag1 = if den > 0.0 { num / den } else { 0.0 };
-    let chi2 = after.test_mse_mm2.unwrap_or(after.train_mse_mm2) / (1e6 * floor).max(1e-12);
-    let unexplained = chi2 > 1.2 || lag1 > 0.3;
-    let _ = inp.base_residual;
-    // Labels are only as good as the model they complete: when the held-out error stays well
-    // above the noise floor (χ² > 1.5), something the library lacks is there and every label
-    // is tentative; with milder leftovers, only effects that explained little are.
-    let tentative: Vec<String> = if chi2 > CONFIDENT_CHI2 {
-        selected.clone()
-    } else if unexplained {
-        fitted.iter().filter(|f| f.explained_fraction < 0.5).map(|f| f.effect.clone()).collect()
-    } else {
-        Vec::new()
-    };
+    // The fitted effects: the forced ones at their joint refit, then the selected ones (each
+    // round that accepted an effect leads with it) at that round's fitted values.
+    let forced_fits = inp.selection.forced.iter().map(|c| RankedEffect { forced: true, ..ranked(c, &[], floor) });
+    // An effect the swap pass brought in leads no round: its candidate entry stands for it.
+    let of_selected = selected.iter().filter_map(|name| {
+        let leader = rounds.iter().filter_map(|r| r.first()).find(|r| &r.effect == name);
+        leader.or_else(|| rounds.iter().flatten().find(|r| &r.effect == name)).cloned()
+    });
+    let fitted: Vec<RankedEffect> = forced_fits.chain(of_selected).collect();
+    let (base_plus_lms, share) = with_lms(&mut inp, &EffectStack::default())?;
+    let (after_plus_lms, _) = with_lms(&mut inp, &stack)?;
+    let (chi2, verdict) = remaining(&mut inp, &stack, &after)?;
+    let unexplained = verdict.unexplained();
+    let label = |file: &Dataset, shots: &[usize]| shots.iter().map(|&s| shot_label(file, s)).collect::<Vec<_>>();
+    let outlier_shots = label(inp.train, &inp.selection.outliers.0);
+    let held_out_outlier_shots = inp.test.map_or(Vec::new(), |(d, _)| label(d, &inp.selection.outliers.1));
+    let tentative = tentative(&selected, &fitted, chi2, unexplained);
     let selected: Vec<String> = selected.into_iter().filter(|s| !tentative.contains(s)).collect();
     let mut rounds = rounds.into_iter();
     let ranking = rounds.next().unwrap_or_default();
     Ok(Diagnosis {
         noise_floor_mm2: 1e6 * floor,
+        noise_floor_se_mm2: 1e6 * inp.floor.variance_se,
         noise_source: inp.floor.source,
         noise_correlation_mm: 1e3 * inp.floor.correlation_length,
-        points: (n, inp.n_eff),
+        noise_lag1: inp.floor.lag1,
+        noise_pairs: inp.floor.pairs,
+        outlier_shots,
+        held_out_outlier_shots,
+        points: (inp.train.len(), inp.n_eff),
         base,
         localisation: inp.localisation,
         symptoms: inp.symptoms,
@@ -289,13 +372,16 @@ pub fn assemble(mut inp: Inputs) -> Result<Diagnosis> {
         forced,
         tentative,
         dropped: inp.selection.dropped.clone(),
+        swapped: inp.selection.swapped.clone(),
         skipped: inp.selection.skipped.clone(),
         fitted,
         after,
         lms: LmsBaseline { base_plus_lms, after_plus_lms, base_explained_share: share },
         unexplained_structure: unexplained,
+        verdict,
         chi2_after: chi2,
         evaluations: inp.selection.evaluations,
+        solver_fallbacks: inp.train_pred.fallbacks + inp.test_pred.fallbacks,
         seconds: inp.seconds,
     })
 }

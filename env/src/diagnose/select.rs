@@ -1,26 +1,51 @@
 //! Which effect is missing: stepwise selection over the library.
 //!
-//! Each round, every candidate effect gets a *signature* — the secant change of the
-//! prediction when one of its magnitudes goes from 0 to a plausible value (location
-//! parameters tried on a grid) — and is screened by a linear least-squares fit of the current
-//! residual on its signature columns. The best few are refit nonlinearly, jointly with the
-//! effects already accepted, through the solver. The winner is accepted when it lowers BIC by
-//! more than 10 on the effective number of independent points (correlated noise counts less)
-//! and lowers the error on the held-out file. A backward pass drops an accepted effect whose
-//! removal lowers BIC. Selection stops after `max_effects` or when nothing qualifies.
+//! Each round, every candidate effect gets *signatures* — the secant change of the prediction
+//! when its magnitudes go from 0 to a plausible value, of either sign where its prior allows
+//! (through the contact the two signs make different shapes), location parameters tried on a
+//! grid — and is screened by a linear least-squares fit of the current residual on them. Every
+//! candidate the screening does not find clearly irrelevant (linear ΔBIC below
+//! [`SelectOptions::relevant_bic`], at least [`SelectOptions::min_refit`] of them, at most
+//! [`SelectOptions::refit`]) is refit nonlinearly, jointly with the effects already accepted,
+//! through the solver. The best candidate that lowers BIC by more than 10 on the effective
+//! number of independent points (correlated noise counts less) and does not raise the
+//! held-out error by more than [`VETO_CHI2`] χ² units on the held-out block's effective sample
+//! size is accepted (a vetoed candidate lets the next one be tried). A swap pass then tries the
+//! round's next-best candidates in place of each earlier effect (a first pick that stood in
+//! for two effects gives way), and the backward pass drops, again and again until nothing
+//! drops, an earlier effect whose removal lowers BIC.
+//! Selection stops after `max_effects` or when nothing qualifies.
+//!
+//! Every round works on robust residuals: the outlier shots of the current model's residual
+//! ([`super::robust`]) are left out of its screening, refits, BIC and held-out comparison, on
+//! the train and the held-out data alike.
 
 use super::dataset::Dataset;
 use super::fit::{fit, residuals, Fit, FitOptions, Free};
+use super::noise::NoiseFloor;
 use super::predict::Predictor;
+use super::robust::{outlier_shots, without_shots};
 use crate::effects::{AppliedEffect, Effect, EffectStack};
 use crate::error::Result;
 use std::sync::Arc;
 
+/// A held-out rise beyond this many χ² units (the rise of the held-out sum of squares over the
+/// noise variance, on the held-out block's effective sample size) vetoes a candidate.
+pub const VETO_CHI2: f64 = 4.0;
+
+/// Next-best candidates of a round the swap pass tries in place of an earlier effect.
+pub const SWAP_ALTERNATIVES: usize = 3;
+
 /// Settings of the selection.
 #[derive(Clone, Debug)]
 pub struct SelectOptions {
-    /// Candidates refit nonlinearly per round.
+    /// Most candidates refit nonlinearly per round.
     pub refit: usize,
+    /// Fewest candidates refit per round (the best screened).
+    pub min_refit: usize,
+    /// A candidate whose linear screening ΔBIC is not below this is clearly irrelevant: not
+    /// refit (beyond the `min_refit` best).
+    pub relevant_bic: f64,
     /// Most effects accepted.
     pub max_effects: usize,
     /// ΔBIC an effect must beat (negative: "very strong" evidence at −10).
@@ -31,7 +56,14 @@ pub struct SelectOptions {
 
 impl Default for SelectOptions {
     fn default() -> Self {
-        SelectOptions { refit: 5, max_effects: 4, bic_threshold: -10.0, fit: FitOptions::default() }
+        SelectOptions {
+            refit: 8,
+            min_refit: 3,
+            relevant_bic: 0.0,
+            max_effects: 4,
+            bic_threshold: -10.0,
+            fit: FitOptions::default(),
+        }
     }
 }
 
@@ -48,6 +80,15 @@ pub struct Problem<'a> {
     pub test_pred: &'a mut Predictor,
     /// Effective number of independent train points.
     pub n_eff: f64,
+    /// The noise floor (outlier shots, the held-out veto).
+    pub floor: NoiseFloor,
+}
+
+impl Problem<'_> {
+    /// Effective independent points per point (correlated noise counts less).
+    fn eff_per_point(&self) -> f64 {
+        self.n_eff / self.train.len().max(1) as f64
+    }
 }
 
 /// One refit candidate of a round.
@@ -65,6 +106,12 @@ pub struct Candidate {
     pub sse: (f64, f64),
     /// Held-out sum of squares before and after (if held-out data).
     pub test_sse: Option<(f64, f64)>,
+    /// The held-out rise in χ² units on the block's effective sample size (negative: a fall).
+    pub held_out_rise_chi2: Option<f64>,
+    /// Vetoed by the held-out error (rose by more than [`VETO_CHI2`]).
+    pub vetoed: bool,
+    /// Train and held-out points its sums of squares run over (outlier shots left out).
+    pub points: (usize, usize),
     /// Its fitted signature (change of prediction it makes), for confusability.
     pub signature: Vec<f64>,
     /// Free parameters of its effect in the refit stack.
@@ -76,14 +123,22 @@ pub struct Candidate {
 pub struct Selection {
     /// The accepted effects at their fitted values.
     pub stack: EffectStack,
+    /// The effects forced in, refit together over the base model before the rounds: one
+    /// entry per effect (they share the fit, its ΔBIC and errors; no linear screening: its
+    /// ΔBIC is NaN).
+    pub forced: Vec<Candidate>,
     /// The candidates of every round, best first within a round.
     pub rounds: Vec<Vec<Candidate>>,
     /// Effects dropped by the backward pass.
     pub dropped: Vec<String>,
+    /// Swaps made by the swap pass (`old → new`).
+    pub swapped: Vec<String>,
     /// Candidates the model could not evaluate (name, why): left out of the ranking.
     pub skipped: Vec<(String, String)>,
     /// Model evaluations used.
     pub evaluations: usize,
+    /// Train and held-out outlier shots of the final model's residual.
+    pub outliers: (Vec<usize>, Vec<usize>),
 }
 
 /// BIC of a Gaussian fit with `k` parameters (up to a constant).
@@ -100,27 +155,17 @@ pub fn all_free(stack: &EffectStack) -> Vec<Free> {
     stack.effects.iter().enumerate().flat_map(|(i, e)| (0..e.params.len()).map(move |j| (i, j))).collect()
 }
 
-/// Linear screening of `effect` added to `stack`: the best grid variant's starting
-/// parameters and the sum of squares of the residual after the linear fit.
-fn screen(
-    pb: &mut Problem,
-    stack: &EffectStack,
-    base_y: &[f64],
-    residual: &[f64],
-    effect: &Arc<dyn Effect>,
-    evals: &mut usize,
-) -> Result<(Vec<f64>, f64)> {
+/// The screening's variants of `effect`: the product of its location grids, each with its
+/// magnitudes stepped by `+plausible` and, where every magnitude's prior allows it, by
+/// `−plausible` (`(parameters at the grid point, step sign)`).
+fn variants(effect: &Arc<dyn Effect>) -> Vec<(Vec<f64>, f64)> {
     let info = effect.info();
-    let magnitudes: Vec<usize> = (0..info.params.len()).filter(|&j| info.params[j].is_magnitude()).collect();
-    let located: Vec<usize> = (0..info.params.len()).filter(|&j| !info.params[j].is_magnitude()).collect();
-    // Grid variants: the product of the location grids (usually one location parameter).
-    let mut variants: Vec<Vec<f64>> =
-        vec![info.params.iter().map(|p| if p.is_magnitude() { 0.0 } else { p.plausible }).collect()];
-    for &j in &located {
-        variants = variants
+    let mut grid: Vec<Vec<f64>> = vec![info.params.iter().map(|p| p.default_value()).collect()];
+    for (j, p) in info.params.iter().enumerate().filter(|(_, p)| !p.is_magnitude()) {
+        grid = grid
             .into_iter()
             .flat_map(|v| {
-                info.params[j].grid.iter().map(move |&g| {
+                p.grid.iter().map(move |&g| {
                     let mut w = v.clone();
                     w[j] = g;
                     w
@@ -128,22 +173,38 @@ fn screen(
             })
             .collect();
     }
-    let n = base_y.len();
+    let negative_allowed = info.params.iter().filter(|p| p.is_magnitude()).all(|p| p.prior.0 <= -p.plausible);
+    let signs: &[f64] = if negative_allowed { &[1.0, -1.0] } else { &[1.0] };
+    grid.into_iter().flat_map(|v| signs.iter().map(move |&sign| (v.clone(), sign))).collect()
+}
+
+/// Linear screening of `effect` added to `stack` over the points `keep` marks: the best
+/// variant's starting parameters and the sum of squares of the residual after the linear fit.
+fn screen(
+    pb: &mut Problem,
+    stack: &EffectStack,
+    now: &Current,
+    effect: &Arc<dyn Effect>,
+    evals: &mut usize,
+) -> Result<(Vec<f64>, f64)> {
+    let info = effect.info();
+    let magnitudes: Vec<usize> = (0..info.params.len()).filter(|&j| info.params[j].is_magnitude()).collect();
+    let n = now.y.len();
     let mut best: Option<(Vec<f64>, f64)> = None;
-    for variant in variants {
+    for (variant, sign) in variants(effect) {
         let mut columns = Vec::with_capacity(magnitudes.len());
         for &j in &magnitudes {
             let mut params = variant.clone();
-            let step = info.params[j].plausible;
+            let step = sign * info.params[j].plausible;
             params[j] = step;
             let mut trial = stack.clone();
             trial.effects.push(AppliedEffect::new(effect.clone(), params)?);
             let mut y = Vec::with_capacity(n);
             pb.train_pred.predict(pb.train, &trial, &mut y)?;
             *evals += 1;
-            columns.push(y.iter().zip(base_y).map(|(a, b)| (a - b) / step).collect::<Vec<f64>>());
+            columns.push(y.iter().zip(&now.y).map(|(a, b)| (a - b) / step).collect::<Vec<f64>>());
         }
-        let (beta, sse) = least_squares(&columns, residual);
+        let (beta, sse) = least_squares(&columns, &now.residual, Some(&now.train_mask));
         let mut params = variant.clone();
         for (&j, b) in magnitudes.iter().zip(&beta) {
             let (lo, hi) = info.params[j].prior;
@@ -153,39 +214,331 @@ fn screen(
             best = Some((params, sse));
         }
     }
-    Ok(best.unwrap_or_else(|| (vec![0.0; info.params.len()], residual.iter().map(|r| r * r).sum())))
+    Ok(best.unwrap_or_else(|| (vec![0.0; info.params.len()], now.sse)))
 }
 
-/// Least squares of `r` on the columns: coefficients and the remaining sum of squares.
-pub fn least_squares(columns: &[Vec<f64>], r: &[f64]) -> (Vec<f64>, f64) {
+/// Least squares of `r` on the columns over the points `keep` marks (all if `None`):
+/// coefficients and the remaining sum of squares.
+pub fn least_squares(columns: &[Vec<f64>], r: &[f64], keep: Option<&[bool]>) -> (Vec<f64>, f64) {
     let p = columns.len();
+    let kept: Vec<usize> = (0..r.len()).filter(|&i| keep.is_none_or(|k| k[i])).collect();
+    let dot = |a: &[f64], b: &[f64]| kept.iter().map(|&i| a[i] * b[i]).sum::<f64>();
     let mut a = vec![0.0; p * p];
     let mut b = vec![0.0; p];
     for i in 0..p {
-        b[i] = columns[i].iter().zip(r).map(|(c, v)| c * v).sum();
+        b[i] = dot(&columns[i], r);
         for j in 0..p {
-            a[i * p + j] = columns[i].iter().zip(&columns[j]).map(|(x, y)| x * y).sum();
+            a[i * p + j] = dot(&columns[i], &columns[j]);
         }
         a[i * p + i] *= 1.0 + 1e-9;
     }
+    let total = dot(r, r);
     if p == 0 || !crate::math::dense::solve_in_place(&mut a, &mut b, p) {
-        return (vec![0.0; p], r.iter().map(|v| v * v).sum());
+        return (vec![0.0; p], total);
     }
-    let sse = r
+    let sse = kept
         .iter()
-        .enumerate()
-        .map(|(i, v)| {
+        .map(|&i| {
             let fit: f64 = (0..p).map(|k| b[k] * columns[k][i]).sum();
-            (v - fit) * (v - fit)
+            (r[i] - fit) * (r[i] - fit)
         })
         .sum();
     (b, sse)
 }
 
-fn test_sse(pb: &mut Problem, stack: &EffectStack) -> Result<Option<f64>> {
-    match pb.test {
-        None => Ok(None),
-        Some((data, mask)) => Ok(Some(residuals(pb.test_pred, data, stack, Some(mask))?.1)),
+/// The prediction of the current stack on the train data, its robust masks and its scores,
+/// which a round's candidates are measured against.
+struct Current {
+    /// The prediction.
+    y: Vec<f64>,
+    /// Its residual `measured − predicted`.
+    residual: Vec<f64>,
+    /// Train points kept (not in an outlier shot).
+    train_mask: Vec<bool>,
+    /// Held-out points kept (held out and not in an outlier shot), if held-out data.
+    test_mask: Option<Vec<bool>>,
+    /// Train outlier shots, and held-out ones.
+    outliers: (Vec<usize>, Vec<usize>),
+    /// Train sum of squares over the kept points.
+    sse: f64,
+    /// Held-out sum of squares over the kept points, if held-out data.
+    test_sse: Option<f64>,
+    /// BIC.
+    bic: f64,
+}
+
+impl Current {
+    /// Kept train points.
+    fn kept(&self) -> usize {
+        self.train_mask.iter().filter(|k| **k).count()
+    }
+
+    /// Kept train and held-out points.
+    fn points(&self) -> (usize, usize) {
+        (self.kept(), self.test_mask.as_ref().map_or(0, |m| m.iter().filter(|k| **k).count()))
+    }
+}
+
+/// A candidate after the linear screening: the effect, its starting parameters, the ΔBIC.
+type Screened = (Arc<dyn Effect>, Vec<f64>, f64);
+
+/// The selection's working state: the problem, the settings, and what it has counted and
+/// skipped so far.
+struct Search<'p, 'a> {
+    pb: &'p mut Problem<'a>,
+    options: &'p SelectOptions,
+    evaluations: usize,
+    skipped: Vec<(String, String)>,
+}
+
+impl Search<'_, '_> {
+    /// BIC of `sse` over the points `now` keeps with `k` parameters.
+    fn bic(&self, now: &Current, sse: f64, k: usize) -> f64 {
+        let kept = now.kept();
+        bic(sse, kept, self.pb.eff_per_point() * kept as f64, k)
+    }
+
+    /// The held-out sum of squares of `stack` over the points `now` keeps.
+    fn test_sse(&mut self, now: &Current, stack: &EffectStack) -> Result<Option<f64>> {
+        match (self.pb.test, &now.test_mask) {
+            (Some((data, _)), Some(mask)) => Ok(Some(residuals(self.pb.test_pred, data, stack, Some(mask))?.1)),
+            _ => Ok(None),
+        }
+    }
+
+    /// Fits every parameter of `stack` to the train points `now` keeps.
+    fn refit_all(&mut self, now: &Current, stack: &EffectStack) -> Result<Fit> {
+        let free = all_free(stack);
+        let f = fit(self.pb.train_pred, self.pb.train, stack, &free, Some(&now.train_mask), &self.options.fit)?;
+        self.evaluations += f.evaluations;
+        Ok(f)
+    }
+
+    /// The prediction, robust masks and scores of `stack`.
+    fn current(&mut self, stack: &EffectStack) -> Result<Current> {
+        let mut y = Vec::new();
+        self.pb.train_pred.predict(self.pb.train, stack, &mut y)?;
+        self.evaluations += 1;
+        let residual: Vec<f64> = self.pb.train.y.iter().zip(&y).map(|(m, p)| m - p).collect();
+        let variance = self.pb.floor.variance;
+        let train_out = outlier_shots(self.pb.train, &residual, variance, None);
+        let train_mask = without_shots(self.pb.train, None, &train_out);
+        let (test_mask, test_out) = match self.pb.test {
+            Some((data, held_out)) => {
+                let (r, _) = residuals(self.pb.test_pred, data, stack, None)?;
+                let out = outlier_shots(data, &r, variance, Some(held_out));
+                (Some(without_shots(data, Some(held_out), &out)), out)
+            }
+            None => (None, Vec::new()),
+        };
+        let sse: f64 = (0..residual.len()).filter(|&i| train_mask[i]).map(|i| residual[i] * residual[i]).sum();
+        let mut now = Current {
+            y,
+            residual,
+            train_mask,
+            test_mask,
+            outliers: (train_out, test_out),
+            sse,
+            test_sse: None,
+            bic: 0.0,
+        };
+        now.test_sse = self.test_sse(&now, stack)?;
+        now.bic = self.bic(&now, sse, param_count(stack));
+        Ok(now)
+    }
+
+    /// Screens every library effect not yet in `stack`, best (lowest linear ΔBIC) first;
+    /// effects the model cannot evaluate are skipped.
+    fn screen_all(
+        &mut self,
+        stack: &EffectStack,
+        now: &Current,
+        library: &[Arc<dyn Effect>],
+        progress: &mut dyn FnMut(&str),
+    ) -> Vec<Screened> {
+        let mut screened = Vec::new();
+        for effect in library.iter().filter(|e| stack.effects.iter().all(|s| s.name() != e.info().name)) {
+            progress(&format!("screening {}", effect.info().name));
+            let (params, sse_lin) = match screen(self.pb, stack, now, effect, &mut self.evaluations) {
+                Ok(v) => v,
+                Err(e) => {
+                    self.skipped.push((effect.info().name.clone(), e.to_string()));
+                    continue;
+                }
+            };
+            let k = effect.info().params.len();
+            let dbic = self.bic(now, sse_lin, param_count(stack) + k) - now.bic;
+            screened.push((effect.clone(), params, dbic));
+        }
+        screened.sort_by(|a, b| a.2.total_cmp(&b.2));
+        screened
+    }
+
+    /// The held-out rise of `after` over `now` in χ² units on the held-out block's effective
+    /// sample size.
+    fn held_out_rise(&self, now: &Current, after: Option<f64>) -> Option<f64> {
+        let variance = self.pb.floor.variance.max(1e-300);
+        now.test_sse.zip(after).map(|(before, after)| (after - before) / variance * self.pb.eff_per_point())
+    }
+
+    /// Refits the screened candidates that are not clearly irrelevant jointly with `stack`,
+    /// best (lowest ΔBIC) first; candidates whose fit fails are skipped.
+    fn refit_round(
+        &mut self,
+        stack: &EffectStack,
+        now: &Current,
+        screened: Vec<Screened>,
+        progress: &mut dyn FnMut(&str),
+    ) -> Result<Vec<Candidate>> {
+        let o = self.options;
+        let relevant = screened.iter().filter(|c| c.2 < o.relevant_bic).count();
+        let take = relevant.clamp(o.min_refit.min(o.refit), o.refit);
+        let mut round: Vec<Candidate> = Vec::new();
+        for (effect, params, dbic_lin) in screened.into_iter().take(take) {
+            progress(&format!("refitting {}", effect.info().name));
+            let mut trial = stack.clone();
+            trial.effects.push(AppliedEffect::new(effect.clone(), params)?);
+            let fitted = self.refit_all(now, &trial).and_then(|f| self.test_sse(now, &f.stack).map(|t| (f, t)));
+            let (f, t1) = match fitted {
+                Ok(v) => v,
+                Err(e) => {
+                    self.skipped.push((effect.info().name.clone(), e.to_string()));
+                    continue;
+                }
+            };
+            let dbic = self.bic(now, f.sse, param_count(&f.stack)) - now.bic;
+            let signature: Vec<f64> = now.residual.iter().zip(&f.residual).map(|(a, b)| a - b).collect();
+            let e = f.stack.effects.len() - 1;
+            let free = (0..effect.info().params.len()).map(|j| (e, j)).collect();
+            let rise = self.held_out_rise(now, t1);
+            round.push(Candidate {
+                name: effect.info().name.clone(),
+                sse: (now.sse, f.sse),
+                test_sse: now.test_sse.zip(t1),
+                held_out_rise_chi2: rise,
+                vetoed: rise.is_some_and(|r| r > VETO_CHI2),
+                points: now.points(),
+                fit: f,
+                delta_bic_linear: dbic_lin,
+                delta_bic: dbic,
+                signature,
+                free,
+            });
+        }
+        round.sort_by(|a, b| a.delta_bic.total_cmp(&b.delta_bic));
+        Ok(round)
+    }
+
+    /// The effects of `start` refit together over the base model: the stack at their fitted
+    /// values and one candidate per effect.
+    fn forced(&mut self, start: &EffectStack) -> Result<(EffectStack, Vec<Candidate>)> {
+        if start.is_empty() {
+            return Ok((start.clone(), Vec::new()));
+        }
+        let base = self.current(&EffectStack::default())?;
+        let f = self.refit_all(&base, start)?;
+        let test_after = self.test_sse(&base, &f.stack)?;
+        let delta_bic = self.bic(&base, f.sse, param_count(&f.stack)) - base.bic;
+        let signature: Vec<f64> = base.residual.iter().zip(&f.residual).map(|(a, b)| a - b).collect();
+        let rise = self.held_out_rise(&base, test_after);
+        let candidates = f
+            .stack
+            .effects
+            .iter()
+            .enumerate()
+            .map(|(i, e)| Candidate {
+                name: e.name().to_string(),
+                fit: f.clone(),
+                delta_bic_linear: f64::NAN,
+                delta_bic,
+                sse: (base.sse, f.sse),
+                test_sse: base.test_sse.zip(test_after),
+                held_out_rise_chi2: rise,
+                vetoed: false,
+                points: base.points(),
+                signature: signature.clone(),
+                free: (0..e.params.len()).map(|j| (i, j)).collect(),
+            })
+            .collect();
+        Ok((f.stack.clone(), candidates))
+    }
+
+    /// The stack the round's best candidate that beats the BIC threshold and is not vetoed
+    /// by the held-out error makes, and its index in the round.
+    fn accepted(&self, round: &[Candidate]) -> Option<(usize, EffectStack)> {
+        round
+            .iter()
+            .position(|c| c.delta_bic < self.options.bic_threshold && !c.vetoed)
+            .map(|i| (i, round[i].fit.stack.clone()))
+    }
+
+    /// The backward pass, repeated until nothing drops: drops an earlier effect (not a forced
+    /// one, not the one just accepted) whose removal lowers BIC, the latest-added first,
+    /// refitting the rest; returns the stack and the dropped names.
+    fn backward(&mut self, mut stack: EffectStack, forced: &[String]) -> Result<(EffectStack, Vec<String>)> {
+        let mut dropped = Vec::new();
+        let Some(newest) = stack.effects.last().map(|e| e.name().to_string()) else {
+            return Ok((stack, dropped));
+        };
+        'pass: loop {
+            let now = self.current(&stack)?;
+            for i in (0..stack.effects.len()).rev() {
+                let name = stack.effects[i].name().to_string();
+                if name == newest || forced.contains(&name) {
+                    continue;
+                }
+                let mut without = stack.clone();
+                without.effects.remove(i);
+                let f = self.refit_all(&now, &without)?;
+                if self.bic(&now, f.sse, param_count(&f.stack)) < now.bic {
+                    stack = f.stack;
+                    dropped.push(name);
+                    continue 'pass;
+                }
+            }
+            return Ok((stack, dropped));
+        }
+    }
+}
+
+impl Search<'_, '_> {
+    /// The swap pass: an earlier effect (not forced, not the one just accepted) replaced by
+    /// one of `alternatives` (the round's next-best candidates, at their fitted values) when
+    /// the swapped stack, refit, has a lower BIC — a first pick that was a stand-in for what
+    /// the second round makes visible gives way. Returns the stack and the swaps made.
+    fn swap(
+        &mut self,
+        mut stack: EffectStack,
+        forced: &[String],
+        alternatives: &[Candidate],
+    ) -> Result<(EffectStack, Vec<String>)> {
+        let mut swaps = Vec::new();
+        let Some(newest) = stack.effects.last().map(|e| e.name().to_string()) else {
+            return Ok((stack, swaps));
+        };
+        let now = self.current(&stack)?;
+        for i in 0..stack.effects.len() {
+            let name = stack.effects[i].name().to_string();
+            if name == newest || forced.contains(&name) {
+                continue;
+            }
+            let mut best: Option<(f64, EffectStack, String)> = None;
+            for alt in alternatives.iter().filter(|a| stack.effects.iter().all(|e| e.name() != a.name)) {
+                let mut trial = stack.clone();
+                trial.effects[i] = alt.fit.stack.effects[alt.free[0].0].clone();
+                let Ok(f) = self.refit_all(&now, &trial) else { continue };
+                let b = self.bic(&now, f.sse, param_count(&f.stack));
+                if b < now.bic && best.as_ref().is_none_or(|(bb, _, _)| b < *bb) {
+                    best = Some((b, f.stack, alt.name.clone()));
+                }
+            }
+            if let Some((_, swapped, with)) = best {
+                swaps.push(format!("{name} → {with}"));
+                stack = swapped;
+                break;
+            }
+        }
+        Ok((stack, swaps))
     }
 }
 
@@ -197,103 +550,36 @@ pub fn select(
     options: &SelectOptions,
     mut progress: impl FnMut(&str),
 ) -> Result<Selection> {
-    let n = pb.train.len();
-    let mut evaluations = 0;
-    let mut stack = if start.is_empty() {
-        start.clone()
-    } else {
-        let f = fit(pb.train_pred, pb.train, start, &all_free(start), None, &options.fit)?;
-        evaluations += f.evaluations;
-        f.stack
-    };
+    let mut search = Search { pb, options, evaluations: 0, skipped: Vec::new() };
+    let (mut stack, forced_fits) = search.forced(start)?;
     let forced: Vec<String> = start.effects.iter().map(|e| e.name().to_string()).collect();
     let mut rounds = Vec::new();
-    let mut dropped = Vec::new();
-    let mut skipped = Vec::new();
+    let (mut dropped, mut swapped) = (Vec::new(), Vec::new());
     while stack.effects.len() < options.max_effects + forced.len() {
-        let mut base_y = Vec::new();
-        pb.train_pred.predict(pb.train, &stack, &mut base_y)?;
-        evaluations += 1;
-        let residual: Vec<f64> = pb.train.y.iter().zip(&base_y).map(|(m, p)| m - p).collect();
-        let sse0: f64 = residual.iter().map(|r| r * r).sum();
-        let test0 = test_sse(pb, &stack)?;
-        let bic0 = bic(sse0, n, pb.n_eff, param_count(&stack));
-        let mut screened = Vec::new();
-        for effect in library.iter().filter(|e| stack.effects.iter().all(|s| s.name() != e.info().name)) {
-            progress(&format!("screening {}", effect.info().name));
-            let (params, sse_lin) = match screen(pb, &stack, &base_y, &residual, effect, &mut evaluations) {
-                Ok(v) => v,
-                Err(e) => {
-                    skipped.push((effect.info().name.clone(), e.to_string()));
-                    continue;
-                }
-            };
-            let k = effect.info().params.len();
-            let dbic = bic(sse_lin, n, pb.n_eff, param_count(&stack) + k) - bic0;
-            screened.push((effect.clone(), params, dbic));
+        let now = search.current(&stack)?;
+        let screened = search.screen_all(&stack, &now, library, &mut progress);
+        let mut round = search.refit_round(&stack, &now, screened, &mut progress)?;
+        let accepted = search.accepted(&round);
+        // The accepted candidate leads its round (a vetoed better one follows it).
+        if let Some((i, _)) = accepted {
+            let c = round.remove(i);
+            round.insert(0, c);
         }
-        screened.sort_by(|a, b| a.2.total_cmp(&b.2));
-        let mut round: Vec<Candidate> = Vec::new();
-        for (effect, params, dbic_lin) in screened.into_iter().take(options.refit) {
-            progress(&format!("refitting {}", effect.info().name));
-            let mut trial = stack.clone();
-            trial.effects.push(AppliedEffect::new(effect.clone(), params)?);
-            let fitted = fit(pb.train_pred, pb.train, &trial, &all_free(&trial), None, &options.fit)
-                .and_then(|f| test_sse(pb, &f.stack).map(|t| (f, t)));
-            let (f, t1) = match fitted {
-                Ok(v) => v,
-                Err(e) => {
-                    skipped.push((effect.info().name.clone(), e.to_string()));
-                    continue;
-                }
-            };
-            evaluations += f.evaluations;
-            let dbic = bic(f.sse, n, pb.n_eff, param_count(&f.stack)) - bic0;
-            let signature: Vec<f64> = residual.iter().zip(&f.residual).map(|(a, b)| a - b).collect();
-            let e = f.stack.effects.len() - 1;
-            let free = (0..effect.info().params.len()).map(|j| (e, j)).collect();
-            round.push(Candidate {
-                name: effect.info().name.clone(),
-                sse: (sse0, f.sse),
-                test_sse: test0.zip(t1),
-                fit: f,
-                delta_bic_linear: dbic_lin,
-                delta_bic: dbic,
-                signature,
-                free,
-            });
-        }
-        round.sort_by(|a, b| a.delta_bic.total_cmp(&b.delta_bic));
-        let accept = round
-            .first()
-            .filter(|c| c.delta_bic < options.bic_threshold && c.test_sse.is_none_or(|(before, after)| after < before));
-        let accepted = accept.map(|c| c.fit.stack.clone());
+        let Some((_, next)) = accepted else {
+            rounds.push(round);
+            break;
+        };
+        let alternatives: Vec<Candidate> = round.iter().skip(1).take(SWAP_ALTERNATIVES).cloned().collect();
         rounds.push(round);
-        match accepted {
-            Some(s) => stack = s,
-            None => break,
-        }
-        // Backward pass: drop an earlier effect whose removal lowers BIC.
-        if stack.effects.len() >= 2 {
-            let sse_now = residuals(pb.train_pred, pb.train, &stack, None)?.1;
-            let bic_now = bic(sse_now, n, pb.n_eff, param_count(&stack));
-            for i in (0..stack.effects.len() - 1).rev() {
-                if forced.iter().any(|f| f == stack.effects[i].name()) {
-                    continue;
-                }
-                let mut without = stack.clone();
-                let gone = without.effects.remove(i);
-                let f = fit(pb.train_pred, pb.train, &without, &all_free(&without), None, &options.fit)?;
-                evaluations += f.evaluations;
-                if bic(f.sse, n, pb.n_eff, param_count(&f.stack)) < bic_now {
-                    dropped.push(gone.name().to_string());
-                    stack = f.stack;
-                    break;
-                }
-            }
-        }
+        let (next, swaps) = search.swap(next, &forced, &alternatives)?;
+        let (next, gone) = search.backward(next, &forced)?;
+        stack = next;
+        swapped.extend(swaps);
+        dropped.extend(gone);
     }
+    let outliers = search.current(&stack)?.outliers;
+    let Search { evaluations, mut skipped, .. } = search;
     let mut seen = std::collections::HashSet::new();
     skipped.retain(|(name, _)| seen.insert(name.clone()));
-    Ok(Selection { stack, rounds, dropped, skipped, evaluations })
+    Ok(Selection { stack, forced: forced_fits, rounds, dropped, swapped, skipped, evaluations, outliers })
 }

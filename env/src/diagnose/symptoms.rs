@@ -4,6 +4,11 @@
 //! against the noise floor and the suspects it points to.
 
 use super::dataset::Dataset;
+use super::noise::NoiseFloor;
+
+/// How far the base residual's lag-1 must exceed the noise's own to be a symptom (the
+/// verdict after the fit uses the standard errors, [`super::verdict`]).
+pub const WHITENESS_MARGIN: f64 = 0.1;
 use serde::Serialize;
 
 /// One symptom.
@@ -93,30 +98,19 @@ fn residual_at(data: &Dataset, r: &[f64], s: usize, x: f64) -> Option<f64> {
     Some(t * r[range.start + j - 1] + (1.0 - t) * r[range.start + j])
 }
 
-/// The symptoms of residual `r` (m) with noise variance `noise` (m²).
-pub fn symptoms(data: &Dataset, r: &[f64], noise: f64, loc: &Localisation) -> Vec<Symptom> {
-    let mut out = Vec::new();
-    let floor_mm2 = 1e6 * noise;
-    let mut push = |name: &str, value: f64, unit: &str, present: bool, suspects: &str| {
-        out.push(Symptom { name: name.into(), value, unit: unit.into(), present, suspects: suspects.into() });
-    };
-    if let Some(z) = loc.zero_volt_mse_mm2 {
-        push(
-            "error_at_zero_volts",
-            z,
-            "mm²",
-            z > 2.0 * floor_mm2,
-            "precurvature, camera offset or tilt, non-flat ground",
-        );
+/// Collects symptoms: each is a value, its unit, whether it stands out, and its suspects.
+#[derive(Default)]
+struct Symptoms(Vec<Symptom>);
+
+impl Symptoms {
+    fn push(&mut self, name: &str, value: f64, unit: &str, present: bool, suspects: &str) {
+        self.0.push(Symptom { name: name.into(), value, unit: unit.into(), present, suspects: suspects.into() });
     }
-    push(
-        "error_in_contact",
-        loc.contact_mse_mm2,
-        "mm²",
-        loc.contact_mse_mm2 > 2.0 * floor_mm2,
-        "camera (offset, tilt), ground shape — the robot lies on the floor there",
-    );
-    // Even part in V from ±V pairs.
+}
+
+/// The share of the residual even in the voltage, from shot pairs at opposite nonzero
+/// voltages (None without such pairs).
+fn even_share(data: &Dataset, r: &[f64]) -> Option<f64> {
     let (mut even, mut odd) = (0.0, 0.0);
     for a in 0..data.shots() {
         for b in a + 1..data.shots() {
@@ -132,59 +126,69 @@ pub fn symptoms(data: &Dataset, r: &[f64], noise: f64, loc: &Localisation) -> Ve
             }
         }
     }
-    if even + odd > 0.0 {
-        let share = even / (even + odd);
-        push(
-            "even_part_in_voltage",
-            share,
-            "share",
-            share > 0.5,
-            "voltage nonlinearity, large deflection — or a voltage-independent effect (loads, precurvature, ground, camera)",
-        );
-    }
-    // Per-shot signed mean residual against history and time.
-    let mean: Vec<f64> = (0..data.shots())
-        .map(|s| {
-            let p = data.points[s].clone();
-            r[p.clone()].iter().sum::<f64>() / p.len().max(1) as f64
-        })
-        .collect();
-    let mut up = Vec::new();
-    let mut down = Vec::new();
-    let mut dwell = Vec::new();
-    let mut dwell_r = Vec::new();
-    for range in &data.sessions {
-        for s in range.clone() {
-            let prev = if s > range.start { data.volts[s - 1].clone() } else { vec![0.0; data.volts[s].len()] };
-            let dv: f64 = data.volts[s].iter().zip(&prev).map(|(a, b)| a - b).sum();
-            if dv > 0.0 {
-                up.push(mean[s]);
-            } else if dv < 0.0 {
-                down.push(mean[s]);
-            }
-            if dv != 0.0 {
-                let t_prev = if s > range.start { data.time_s[s - 1] } else { 0.0 };
-                dwell.push((data.time_s[s] - t_prev).max(0.1).log10());
-                dwell_r.push(mean[s] * dv.signum());
+    (even + odd > 0.0).then(|| even / (even + odd))
+}
+
+/// Per-shot signed mean residuals, and grouped by the voltage history: of shots after a rise
+/// and after a fall of the summed voltage, and for every change the log10 dwell time with the
+/// mean residual signed by the change's direction.
+#[derive(Default)]
+struct History {
+    mean: Vec<f64>,
+    up: Vec<f64>,
+    down: Vec<f64>,
+    log_dwell: Vec<f64>,
+    signed_mean: Vec<f64>,
+}
+
+impl History {
+    fn of(data: &Dataset, r: &[f64]) -> History {
+        let mut h = History { mean: (0..data.shots()).map(|s| shot_mean(data, r, s)).collect(), ..History::default() };
+        for range in &data.sessions {
+            for s in range.clone() {
+                let prev = if s > range.start { data.volts[s - 1].clone() } else { vec![0.0; data.volts[s].len()] };
+                let dv: f64 = data.volts[s].iter().zip(&prev).map(|(a, b)| a - b).sum();
+                if dv > 0.0 {
+                    h.up.push(h.mean[s]);
+                } else if dv < 0.0 {
+                    h.down.push(h.mean[s]);
+                }
+                if dv != 0.0 {
+                    let t_prev = if s > range.start { data.time_s[s - 1] } else { 0.0 };
+                    h.log_dwell.push((data.time_s[s] - t_prev).max(0.1).log10());
+                    h.signed_mean.push(h.mean[s] * dv.signum());
+                }
             }
         }
+        h
     }
-    if up.len() >= 3 && down.len() >= 3 {
+
+    /// The up-minus-down difference of the mean residuals (mm) and its standard error (mm,
+    /// from the shot-to-shot scatter), with at least three shots each way.
+    fn up_vs_down_mm(&self) -> Option<(f64, f64)> {
+        if self.up.len() < 3 || self.down.len() < 3 {
+            return None;
+        }
         let m = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
         let var = |v: &[f64]| {
             let mv = m(v);
             v.iter().map(|x| (x - mv) * (x - mv)).sum::<f64>() / (v.len() - 1) as f64
         };
-        let d = 1e3 * (m(&up) - m(&down));
-        // Standard error of the difference of the two groups' means (shot to shot scatter).
-        let se = 1e3 * (var(&up) / up.len() as f64 + var(&down) / down.len() as f64).sqrt();
-        push("up_vs_down_mean_mm", d, "mm", d.abs() > 3.0 * se.max(1e-9), "hysteresis, adhesion (direction-dependent)");
+        let d = 1e3 * (m(&self.up) - m(&self.down));
+        let se = 1e3 * (var(&self.up) / self.up.len() as f64 + var(&self.down) / self.down.len() as f64).sqrt();
+        Some((d, se))
     }
-    let c = correlation(&dwell, &dwell_r);
-    push("dwell_time_correlation", c, "r", c.abs() > 0.4 && dwell.len() > 10, "creep (grows with log dwell time)");
-    let c = correlation(&data.time_s, &mean);
-    push("clock_time_correlation", c, "r", c.abs() > 0.4 && data.shots() > 10, "drift (grows with clock time)");
-    // Whiteness along x: lag-1 autocorrelation of the residual within shots.
+}
+
+/// The signed mean residual of shot `s`.
+fn shot_mean(data: &Dataset, r: &[f64], s: usize) -> f64 {
+    let p = data.points[s].clone();
+    r[p.clone()].iter().sum::<f64>() / p.len().max(1) as f64
+}
+
+/// The lag-1 autocorrelation of the residual `r` along x within shots (white noise gives ≈ 0,
+/// a missing smooth effect ≈ 1).
+pub(crate) fn lag1_along_x(data: &Dataset, r: &[f64]) -> f64 {
     let (mut num, mut den) = (0.0, 0.0);
     for p in &data.points {
         let v = &r[p.clone()];
@@ -193,15 +197,72 @@ pub fn symptoms(data: &Dataset, r: &[f64], noise: f64, loc: &Localisation) -> Ve
         }
         den += v.iter().map(|x| x * x).sum::<f64>();
     }
-    let rho = if den > 0.0 { num / den } else { 0.0 };
-    push("residual_lag1_along_x", rho, "r", rho > 0.3, "structured residual: a missing effect (white noise gives ≈ 0)");
+    if den > 0.0 {
+        num / den
+    } else {
+        0.0
+    }
+}
+
+/// The symptoms of residual `r` (m) under the noise floor `floor`.
+pub fn symptoms(data: &Dataset, r: &[f64], floor: &NoiseFloor, loc: &Localisation) -> Vec<Symptom> {
+    let mut out = Symptoms::default();
+    let floor_mm2 = 1e6 * floor.variance;
+    if let Some(z) = loc.zero_volt_mse_mm2 {
+        out.push(
+            "error_at_zero_volts",
+            z,
+            "mm²",
+            z > 2.0 * floor_mm2,
+            "precurvature, camera offset or tilt, non-flat ground",
+        );
+    }
+    out.push(
+        "error_in_contact",
+        loc.contact_mse_mm2,
+        "mm²",
+        loc.contact_mse_mm2 > 2.0 * floor_mm2,
+        "camera (offset, tilt), ground shape — the robot lies on the floor there",
+    );
+    if let Some(share) = even_share(data, r) {
+        out.push(
+            "even_part_in_voltage",
+            share,
+            "share",
+            share > 0.5,
+            "voltage nonlinearity, large deflection — or a voltage-independent effect (loads, precurvature, ground, camera)",
+        );
+    }
+    let history = History::of(data, r);
+    if let Some((d, se)) = history.up_vs_down_mm() {
+        out.push(
+            "up_vs_down_mean_mm",
+            d,
+            "mm",
+            d.abs() > 3.0 * se.max(1e-9),
+            "hysteresis, adhesion (direction-dependent)",
+        );
+    }
+    let c = correlation(&history.log_dwell, &history.signed_mean);
+    let many_changes = history.log_dwell.len() > 10;
+    out.push("dwell_time_correlation", c, "r", c.abs() > 0.4 && many_changes, "creep (grows with log dwell time)");
+    let c = correlation(&data.time_s, &history.mean);
+    out.push("clock_time_correlation", c, "r", c.abs() > 0.4 && data.shots() > 10, "drift (grows with clock time)");
+    let rho = lag1_along_x(data, r);
+    out.push(
+        "residual_lag1_along_x",
+        rho,
+        "r",
+        rho > floor.lag1 + WHITENESS_MARGIN,
+        "structured residual: a missing effect (the noise alone gives its own lag-1, noise_lag1)",
+    );
     let total = 1e6 * r.iter().map(|v| v * v).sum::<f64>() / r.len().max(1) as f64;
-    push(
+    out.push(
         "chi2_per_point",
         total / floor_mm2.max(1e-12),
         "MSE/σ²",
         total > 1.2 * floor_mm2,
         "anything above 1 is missing physics",
     );
-    out
+    out.0
 }

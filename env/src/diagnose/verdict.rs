@@ -1,0 +1,129 @@
+//! Is something still missing? The residual after the selection, judged against the noise's
+//! own statistics rather than fixed numbers.
+//!
+//! - **χ²**: the held-out (and the train) mean square over the noise floor, against `1 + 3 s`
+//!   where `s = √((se_floor/floor)² + 2/n_eff)` combines the floor's own uncertainty (from the
+//!   repeats) with the sampling scatter of the mean square on `n_eff` effectively independent
+//!   points.
+//! - **Per region**: the same test on each actuator span, on the points in contact and on the
+//!   lifted ones (an effect outside the library is usually local: it stands out in one region
+//!   long before it moves the whole χ²).
+//! - **Whiteness**: the lag-1 autocorrelation of the residual along x against the noise's own
+//!   (which the repeat differences measure), with a margin of three standard errors of both
+//!   and [`LAG1_BIAS`] for the difference between the residual's point spacing and the
+//!   repeats' interpolation.
+//!
+//! Outlier shots are left out throughout.
+
+use super::dataset::Dataset;
+use super::noise::{effective_count, NoiseFloor};
+use serde::Serialize;
+
+/// Standard errors a statistic must exceed its noise value by to count as structure.
+pub const Z: f64 = 3.0;
+
+/// Allowance (in lag-1 correlation) for the small bias between the residual's lag-1 and the
+/// noise's as the repeats measure it.
+pub const LAG1_BIAS: f64 = 0.02;
+
+/// One region's test.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RegionChi2 {
+    /// The region (`span 1`…, `contact`, `lifted`, `held-out`, `train`).
+    pub region: String,
+    /// Its mean square over the noise floor.
+    pub chi2: f64,
+    /// The limit `1 + 3 s` it is judged against.
+    pub limit: f64,
+    /// Points it holds.
+    pub points: usize,
+}
+
+/// The verdict on what remains.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Verdict {
+    /// The overall and per-region χ² tests.
+    pub regions: Vec<RegionChi2>,
+    /// Lag-1 autocorrelation of the train residual along x.
+    pub lag1: f64,
+    /// The limit it is judged against (the noise's lag-1 plus the margin).
+    pub lag1_limit: f64,
+    /// What is above the noise (region names, `whiteness`); empty: nothing.
+    pub reasons: Vec<String>,
+}
+
+impl Verdict {
+    /// True when something remains above the noise or structured.
+    pub fn unexplained(&self) -> bool {
+        !self.reasons.is_empty()
+    }
+}
+
+/// The points of the residual the verdict judges: the residual, which points count, and a
+/// per-point contact flag of the model.
+pub struct Residual<'a> {
+    /// The data.
+    pub data: &'a Dataset,
+    /// Residual (m).
+    pub r: &'a [f64],
+    /// Points that count (held out, not in outlier shots).
+    pub keep: &'a [bool],
+}
+
+/// Lag-1 autocorrelation along x within shots over the kept points (`Σ rᵢ rᵢ₊₁ / Σ rᵢ²`).
+fn lag1(res: &Residual) -> (f64, usize) {
+    let (mut num, mut den, mut n) = (0.0, 0.0, 0usize);
+    for p in &res.data.points {
+        let idx: Vec<usize> = p.clone().filter(|&i| res.keep[i]).collect();
+        for w in idx.windows(2) {
+            num += res.r[w[0]] * res.r[w[1]];
+        }
+        den += idx.iter().map(|&i| res.r[i] * res.r[i]).sum::<f64>();
+        n += idx.len();
+    }
+    (if den > 0.0 { num / den } else { 0.0 }, n)
+}
+
+/// The χ² test of the points `which` selects among the kept ones.
+fn region(name: &str, res: &Residual, floor: &NoiseFloor, which: impl Fn(usize) -> bool) -> Option<RegionChi2> {
+    let idx: Vec<usize> = (0..res.r.len()).filter(|&i| res.keep[i] && which(i)).collect();
+    if idx.len() < 20 || !(floor.variance > 0.0) {
+        return None;
+    }
+    let mse = idx.iter().map(|&i| res.r[i] * res.r[i]).sum::<f64>() / idx.len() as f64;
+    let n_eff = effective_count(idx.len() as f64, floor.lag1).max(1.0);
+    let s = (floor.relative_se().powi(2) + 2.0 / n_eff).sqrt();
+    Some(RegionChi2 { region: name.into(), chi2: mse / floor.variance, limit: 1.0 + Z * s, points: idx.len() })
+}
+
+/// Judges the train residual (regions, whiteness) and the held-out one (overall χ²).
+/// `in_contact` flags the train points the model puts on the ground; `span_of` gives a
+/// point's actuator span (0-based).
+pub fn judge(
+    train: &Residual,
+    held_out: Option<&Residual>,
+    floor: &NoiseFloor,
+    in_contact: &[bool],
+    span_of: impl Fn(f64) -> usize,
+    spans: usize,
+) -> Verdict {
+    let mut regions: Vec<RegionChi2> = Vec::new();
+    regions.extend(held_out.and_then(|h| region("held-out", h, floor, |_| true)));
+    regions.extend(region("train", train, floor, |_| true));
+    for k in 0..spans {
+        regions.extend(region(&format!("span {}", k + 1), train, floor, |i| span_of(train.data.x[i]) == k));
+    }
+    regions.extend(region("contact", train, floor, |i| in_contact[i]));
+    regions.extend(region("lifted", train, floor, |i| !in_contact[i]));
+    let mut reasons: Vec<String> = regions.iter().filter(|r| r.chi2 > r.limit).map(|r| r.region.clone()).collect();
+    let (rho, n) = lag1(train);
+    let noise_rho = floor.lag1.clamp(0.0, 0.99);
+    // Standard errors of a lag-1 estimate on n points of an AR(1) sequence, √((1 − ρ²)/n_eff),
+    // for the residual and for the repeat differences the noise's value comes from.
+    let se = |count: f64| ((1.0 - noise_rho * noise_rho) / effective_count(count, noise_rho).max(1.0)).sqrt();
+    let lag1_limit = noise_rho + Z * (se(n as f64).powi(2) + se(floor.samples as f64).powi(2)).sqrt() + LAG1_BIAS;
+    if rho > lag1_limit {
+        reasons.push("whiteness".into());
+    }
+    Verdict { regions, lag1: rho, lag1_limit, reasons }
+}
