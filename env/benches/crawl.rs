@@ -1,9 +1,12 @@
 //! Crawl benchmarks, one core: `cargo bench -p inchworm --bench crawl`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use inchworm::beam::{Shape, ShapeSolver, SolverOptions};
+use inchworm::math::Rng;
+use inchworm::rl::{EnvConfig, RoofCrawl, Task};
 use inchworm::robot::Robot;
-use inchworm::sim::crawl::{CrawlOptions, Crawler};
-use inchworm::sim::gait::Gait;
+use inchworm::sim::Gait;
+use inchworm::sim::{CrawlOptions, Crawler, Roof, RoofLoss};
 use std::hint::black_box;
 
 fn crawl_benches(c: &mut Criterion) {
@@ -38,9 +41,69 @@ fn crawl_benches(c: &mut Criterion) {
     });
 }
 
+/// The simulation cost of changing actions (issue 15): a warm solve at a small voltage
+/// change, RoofCrawl steps with random and with repeated actions, the roof clearance of a
+/// shape. Prints each step workload's solves and factorisations per step (the counters, not
+/// only the time).
+fn step_cost_benches(c: &mut Criterion) {
+    let robot = Robot::default_robot();
+    // Two states 1/64 of the gait ramp apart, with the same contact structure.
+    let at = |a: f64| robot.problem(&[520.0, 520.0 * a, -1500.0 * a, 520.0 * a, 0.0]).unwrap();
+    let problems = [at(0.75), at(0.75 + 1.0 / 64.0)];
+    let mut solver = ShapeSolver::new(SolverOptions::default()).unwrap();
+    let mut shape = Shape::default();
+    solver.solve_into(&problems[0], &mut shape).unwrap();
+    let (mut k, before) = (0, solver.factorizations());
+    c.bench_function("warm solve, 1/64 of the gait ramp", |b| {
+        b.iter(|| {
+            k += 1;
+            solver.solve_into(&problems[k % 2], &mut shape).unwrap();
+            black_box(shape.peak())
+        })
+    });
+    println!("warm solve: {:.2} factorisations per solve", (solver.factorizations() - before) as f64 / k as f64);
+    for workload in ["random", "repeated"] {
+        let mut task = RoofCrawl::new(&EnvConfig::default()).unwrap();
+        let mut rng = Rng::seed_from_u64(11);
+        let mut obs = vec![0.0f32; task.observation_space().len()];
+        task.reset(&mut rng, &mut obs).unwrap();
+        let limits = task.voltage_limits();
+        let tallest = [limits.max, limits.max, limits.min, limits.max, limits.max];
+        let (before, mut steps) = (task.crawler().counters(), 0u64);
+        c.bench_function(&format!("RoofCrawl step, {workload} actions"), |b| {
+            b.iter(|| {
+                let v: Vec<f64> = match workload {
+                    "random" => (0..5).map(|_| limits.from_unit(rng.range(-1.0, 1.0))).collect(),
+                    _ => tallest.to_vec(),
+                };
+                let out = task.step(&v, &mut obs).unwrap();
+                steps += 1;
+                if out.terminated {
+                    task.reset(&mut rng, &mut obs).unwrap();
+                }
+                black_box(out.reward)
+            })
+        });
+        let after = task.crawler().counters();
+        println!(
+            "RoofCrawl step, {workload} actions: {:.1} solves, {:.1} factorisations per step",
+            (after.solves - before.solves) as f64 / steps as f64,
+            (after.factorizations - before.factorizations) as f64 / steps as f64
+        );
+    }
+    // The clearance of an arched shape under a low sloping roof (every element examined).
+    let mut crawler = Crawler::new(robot.clone(), CrawlOptions::default(), 0.0).unwrap();
+    crawler.move_to(&[520.0, 520.0, -1500.0, 520.0, 0.0], None, None, 0, |_, _| {}).unwrap();
+    let roof = Roof::new("slope", vec![(-0.1, 0.03), (0.3, 0.02), (0.7, 0.025)]).unwrap();
+    let loss = RoofLoss::default();
+    c.bench_function("roof clearance of one shape (sloping roof)", |b| {
+        b.iter(|| black_box(crawler.clearance(&roof, &loss).delta_max))
+    });
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().measurement_time(std::time::Duration::from_secs(3)).warm_up_time(std::time::Duration::from_millis(500));
-    targets = crawl_benches
+    targets = crawl_benches, step_cost_benches
 }
 criterion_main!(benches);

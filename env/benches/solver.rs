@@ -1,9 +1,10 @@
-//! Shape-solver benchmarks at the default resolution, one core:
+//! Shape-solver benchmarks (small-slope and elastica) at the default resolution, one core:
 //! `cargo bench -p inchworm --bench solver`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use inchworm::beam::{Shape, ShapeSolver, SolverOptions};
-use inchworm::math::banded::BandedMatrix;
+use inchworm::elastica::{solve_elastica, ElasticaOptions};
+use inchworm::math::BandedMatrix;
 use inchworm::robot::Robot;
 use std::hint::black_box;
 
@@ -61,9 +62,28 @@ fn solver_benches(c: &mut Criterion) {
     });
 }
 
+/// The geometrically exact (elastica) solver on the paper's arch: cold, warm-started from a
+/// solution 5 V away, and re-solved from its own solution.
+fn elastica_benches(c: &mut Criterion) {
+    let robot = Robot::default_robot();
+    let opts = ElasticaOptions::default();
+    let problem = robot.problem(&ARCH).unwrap();
+    let near = solve_elastica(&robot.problem(&[305.0, 255.0, -1285.0, 260.0, 298.0]).unwrap(), &opts, None).unwrap();
+    let same = solve_elastica(&problem, &opts, None).unwrap();
+    c.bench_function("elastica/cold (300,258,-1292,258,300)", |b| {
+        b.iter(|| black_box(solve_elastica(black_box(&problem), &opts, None).unwrap()))
+    });
+    c.bench_function("elastica/warm from 5 V away", |b| {
+        b.iter(|| black_box(solve_elastica(black_box(&problem), &opts, Some(&near)).unwrap()))
+    });
+    c.bench_function("elastica/re-solve from its own solution", |b| {
+        b.iter(|| black_box(solve_elastica(black_box(&problem), &opts, Some(&same)).unwrap()))
+    });
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().measurement_time(std::time::Duration::from_secs(3)).warm_up_time(std::time::Duration::from_millis(500));
-    targets = solver_benches
+    targets = solver_benches, elastica_benches
 }
 criterion_main!(benches);

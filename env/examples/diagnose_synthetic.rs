@@ -3,8 +3,8 @@
 //! `cargo run --release -p inchworm --example diagnose_synthetic -- "precurvature:kappa0_per_m=0.3;end_load:force_n=0.005"`
 //! (effects separated by `;`; none: null data).
 
-use inchworm::diagnose::synth::{synthesize, SynthOptions};
 use inchworm::diagnose::{diagnose, DiagnoseOptions};
+use inchworm::diagnose::{synthesize, SynthOptions};
 use inchworm::effects::{AppliedEffect, EffectStack};
 use inchworm::robot::Robot;
 /// Runs one synthetic diagnosis.

@@ -1,12 +1,14 @@
 //! Warm solves along the gait ramp of `benches/solver.rs` ("warm, gait sub-step (1/8
 //! ramp)"), twice round: per solve the time, factorisations, Newton passes, whether the warm
-//! search restarted cold, and the contacts. `ramp_stats K` traces solve K.
+//! search restarted cold, and the contacts. `ramp_stats K` traces solve K (its steps go to
+//! stderr as `tracing` debug events).
 //!
 //! `cargo run --release --example ramp_stats`
 use inchworm::beam::*;
 use inchworm::robot::Robot;
 use std::time::Instant;
 fn main() {
+    tracing_subscriber::fmt().with_max_level(tracing::Level::DEBUG).with_writer(std::io::stderr).without_time().init();
     let robot = Robot::default_robot();
     let states = [[520.0, 0.0, 0.0, 0.0, 0.0], [520.0, 520.0, -1500.0, 520.0, 0.0]];
     let trace_k: i64 = std::env::args().nth(1).map(|a| a.parse().unwrap()).unwrap_or(-1);

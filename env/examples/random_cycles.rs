@@ -2,10 +2,10 @@
 //! uniformly random voltages in the command limits, and small noise around one arch.
 //!
 //! `cargo run --release --example random_cycles`
-use inchworm::math::rng::Rng;
+use inchworm::math::Rng;
 use inchworm::robot::Robot;
-use inchworm::sim::crawl::{CrawlOptions, Crawler};
-use inchworm::sim::gait::Gait;
+use inchworm::sim::Gait;
+use inchworm::sim::{CrawlOptions, Crawler};
 use std::time::Instant;
 
 fn main() {

@@ -1,6 +1,6 @@
 //! Random-action RoofCrawl steps (profiling aid): `rl_random [steps]`. Prints µs per step.
-use inchworm::env::{Env, EnvConfig, TaskKind};
-use inchworm::math::rng::Rng;
+use inchworm::math::Rng;
+use inchworm::rl::{Env, EnvConfig, TaskKind};
 use std::time::Instant;
 
 fn main() {

@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release --example robustness_sweep`
 use inchworm::beam::*;
-use inchworm::math::rng::Rng;
+use inchworm::math::Rng;
 use inchworm::robot::Robot;
 use std::time::Instant;
 fn main() {

@@ -4,10 +4,10 @@
 //! "gait_fraction"`), `voltage`: any command voltages (as random RoofCrawl actions) — at 64
 //! sub-steps as the reference and at fewer, and prints the cost per cycle and the error
 //! quantiles of the displacement.
-use inchworm::math::rng::Rng;
+use inchworm::math::Rng;
 use inchworm::robot::Robot;
-use inchworm::sim::crawl::{CrawlOptions, Crawler};
-use inchworm::sim::gait::Gait;
+use inchworm::sim::Gait;
+use inchworm::sim::{CrawlOptions, Crawler};
 use std::time::Instant;
 
 fn main() {

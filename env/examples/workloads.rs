@@ -5,10 +5,10 @@
 //!
 //! `valgrind --tool=callgrind target/release/examples/workloads ramp 200`
 use inchworm::beam::{Shape, ShapeSolver, SolverOptions};
-use inchworm::math::rng::Rng;
+use inchworm::math::Rng;
 use inchworm::robot::Robot;
-use inchworm::sim::crawl::{CrawlOptions, Crawler};
-use inchworm::sim::gait::Gait;
+use inchworm::sim::Gait;
+use inchworm::sim::{CrawlOptions, Crawler};
 use std::hint::black_box;
 use std::time::Instant;
 

@@ -39,6 +39,7 @@ pub fn local_shape(u: &[f64; 4], h: f64, q_over_ei: f64) -> Quartic {
 
 /// Values of the four shape functions at `t` (for interpolating nodal sensitivities).
 #[inline]
+#[cfg(test)]
 pub fn shape_functions(t: f64, h: f64) -> [f64; 4] {
     let t2 = t * t;
     let t3 = t2 * t;
@@ -47,6 +48,7 @@ pub fn shape_functions(t: f64, h: f64) -> [f64; 4] {
 
 /// s-derivatives of the four shape functions at `t`.
 #[inline]
+#[cfg(test)]
 pub fn shape_function_slopes(t: f64, h: f64) -> [f64; 4] {
     let t2 = t * t;
     [(-6.0 * t + 6.0 * t2) / h, 1.0 - 4.0 * t + 3.0 * t2, (6.0 * t - 6.0 * t2) / h, 3.0 * t2 - 2.0 * t]

@@ -88,7 +88,7 @@ impl Visited {
         self.ends.clear();
     }
 
-    /// Records `structure` (its [`Structure::signature`] at `quantum`); false if it was
+    /// Records `structure` (its signature at `quantum`); false if it was
     /// recorded before.
     pub fn insert(&mut self, structure: &Structure, quantum: f64) -> bool {
         structure.signature_into(quantum, &mut self.scratch);
@@ -136,15 +136,7 @@ impl Structure {
         features.truncate(kept);
     }
 
-    /// A signature of the structure: the kinds and sides of the features in order, with
-    /// their ends quantised to `quantum`, for detecting a structure tried before.
-    pub fn signature(&self, quantum: f64) -> Vec<i64> {
-        let mut sig = Vec::with_capacity(3 * self.features.len());
-        self.signature_into(quantum, &mut sig);
-        sig
-    }
-
-    /// [`Structure::signature`] into a reused buffer.
+    /// The structure's signature at `quantum` (its features quantised to multiples of it), into a reused buffer.
     pub fn signature_into(&self, quantum: f64, sig: &mut Vec<i64>) {
         sig.clear();
         for f in &self.features {
@@ -246,15 +238,7 @@ pub fn build_mesh(
     }
 }
 
-/// Reads the structure off node states (runs of clamped ground nodes are zones, pinned
-/// nodes points) — for warm starts from a solved shape.
-pub fn structure_of(nodes: &[Node]) -> Structure {
-    let mut s = Structure::default();
-    structure_of_into(nodes, &mut s);
-    s
-}
-
-/// [`structure_of`] into a reused structure.
+/// The contact structure of `nodes`, into a reused structure.
 pub fn structure_of_into(nodes: &[Node], structure: &mut Structure) {
     let features = &mut structure.features;
     features.clear();

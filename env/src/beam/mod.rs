@@ -4,22 +4,24 @@
 //! Start with [`ShapeProblem`] (the data), [`ShapeSolver`] (the solve) and [`Shape`] (the
 //! result).
 
-pub mod active_set;
-pub mod contact;
-pub mod element;
-pub mod events;
-pub mod features;
-pub mod mesh;
-pub mod newton;
-pub mod obstacle;
-pub mod peel;
-pub mod problem;
-pub mod sensitivity;
-pub mod shape;
-pub mod solver;
-pub mod structure;
-pub mod system;
-pub mod tolerances;
+pub(crate) mod active_set;
+pub(crate) mod contact;
+pub(crate) mod continuation;
+pub(crate) mod element;
+pub(crate) mod events;
+pub(crate) mod features;
+pub(crate) mod mesh;
+pub(crate) mod newton;
+pub(crate) mod obstacle;
+pub(crate) mod peel;
+pub(crate) mod placed;
+pub(crate) mod problem;
+pub(crate) mod sensitivity;
+pub(crate) mod shape;
+pub(crate) mod solver;
+pub(crate) mod structure;
+pub(crate) mod system;
+pub(crate) mod tolerances;
 
 pub use contact::{Contact, ContactKind};
 pub use mesh::Side;

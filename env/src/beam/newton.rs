@@ -17,11 +17,10 @@
 //! its `v_i` starts, and no back-substitution. Zone edges never grow across a jump in `EI κ`
 //! (a flat zone cannot carry the couple that would need); they stop there.
 
-use super::features::{Feature, FeatureNodes, Structure};
-use super::mesh::Node;
-use super::peel::Peel;
+use super::features::Feature;
+use super::mesh::{Node, Side};
+use super::placed::Placed;
 use super::system::System;
-use super::tolerances::Tolerances;
 use crate::math::dense;
 
 /// Which position an unknown is.
@@ -80,7 +79,7 @@ fn curvature(system: &System, e: usize, t: f64) -> f64 {
     system.element_shape(e).d2(t) / (h * h)
 }
 
-fn obstacle_curvature(nodes: &[Node], system: &System, e: usize, t: f64, side: super::mesh::Side) -> f64 {
+fn obstacle_curvature(nodes: &[Node], system: &System, e: usize, t: f64, side: Side) -> f64 {
     let h = system.elements[e].h;
     let ((ga, da), (gb, db)) = (nodes[e].obstacle(side), nodes[e + 1].obstacle(side));
     if !ga.is_finite() || !gb.is_finite() {
@@ -90,97 +89,92 @@ fn obstacle_curvature(nodes: &[Node], system: &System, e: usize, t: f64, side: s
 }
 
 /// `w'' − g''` of element `e` at its end next to node `node`.
-pub fn bend_at(nodes: &[Node], system: &System, e: usize, node: usize, side: super::mesh::Side) -> f64 {
+pub fn bend_at(nodes: &[Node], system: &System, e: usize, node: usize, side: Side) -> f64 {
     let t = if e == node { 0.0 } else { 1.0 };
     curvature(system, e, t) - obstacle_curvature(nodes, system, e, t, side)
 }
 
 impl Newton {
-    /// Collects the unknowns and residuals of the solved state; returns the largest scaled
-    /// residual (≤ 1 means converged). `peel` is the ground's lift-off condition.
-    #[allow(clippy::too_many_arguments)]
-    pub fn evaluate(
-        &mut self,
-        structure: &Structure,
-        map: &[FeatureNodes],
-        nodes: &[Node],
-        system: &System,
-        tol: &Tolerances,
-        jumps: &[f64],
-        peel: Peel,
-    ) -> f64 {
+    /// Collects the unknowns and residuals of the placed and solved structure; returns the
+    /// largest scaled residual (≤ 1 means converged).
+    pub fn evaluate(&mut self, placed: &Placed<'_>) -> f64 {
         self.unknowns.clear();
         self.projection_first.clear();
-        let last = nodes.len() - 1;
-        let length = nodes[last].s;
-        for (fi, (f, &(first, end))) in structure.features.iter().zip(map).enumerate() {
+        let last = placed.last();
+        for (fi, (f, &(first, end))) in placed.structure.features.iter().zip(placed.map).enumerate() {
             match *f {
-                Feature::Point { side, .. } => {
-                    let i = first;
-                    if i == 0 || i == last {
-                        continue; // a tip: no position to find
-                    }
-                    let residual = system.u[2 * i + 1] - nodes[i].obstacle(side).1;
-                    let bend = 0.5 * (bend_at(nodes, system, i - 1, i, side) + bend_at(nodes, system, i, i, side));
-                    // The point is at most |F| / (w'' − g'') from its place (J ≥ w'' − g'').
-                    let reach = (bend * side.sign()).max(1.0 / length);
-                    self.unknowns.push(Unknown {
-                        feature: fi,
-                        which: Which::Point,
-                        node: i,
-                        residual,
-                        scaled: residual.abs() / reach / tol.position,
-                        target: 0.0,
-                        reaction: system.reaction(2 * i),
-                        bend,
-                        stiffness: 0.0,
-                    });
-                }
+                // A tip has no position to find.
+                Feature::Point { side, .. } if first != 0 && first != last => self.push_point(placed, fi, first, side),
+                Feature::Point { .. } => {}
                 Feature::Zone { .. } => {
                     for (which, i, lifted_el) in [(Which::Start, first, first.wrapping_sub(1)), (Which::End, end, end)]
                     {
                         let at_end = (which == Which::Start && i == 0) || (which == Which::End && i == last);
-                        if at_end {
-                            continue;
-                        }
-                        let inward = if which == Which::Start { 1.0 } else { -1.0 };
-                        let target =
-                            if peel.is_off() { 0.0 } else { inward * peel.couple(system.elements[lifted_el].ei) };
-                        let residual = system.reaction(2 * i + 1) - target;
-                        // An edge held at a jump in EIκ by a couple pushing it outward cannot
-                        // move: that couple is a matter for the structure, not for Newton.
-                        let at_jump = jumps.iter().any(|&j| (j - nodes[i].s).abs() <= tol.min_gap);
-                        if at_jump && residual * inward < 0.0 {
-                            continue;
-                        }
-                        let reaction = system.reaction(2 * i);
-                        let bend = bend_at(nodes, system, lifted_el, i, super::mesh::Side::Ground);
-                        let j = self.unknowns.len();
-                        self.unknowns.push(Unknown {
-                            feature: fi,
-                            which,
-                            node: i,
-                            residual,
-                            scaled: 0.0,
-                            target,
-                            reaction,
-                            bend,
-                            stiffness: f64::NAN,
-                        });
-                        // The edge's stiffness costs a forward substitution: only when it
-                        // matters (the Jacobian computes it later if another unknown needs a
-                        // step).
-                        if residual.abs() > tol.couple {
-                            let k = self.edge_stiffness(j, system);
-                            let jac = (reaction + k * bend).max(reaction.abs()).max(tol.force);
-                            self.unknowns[j].stiffness = k;
-                            self.unknowns[j].scaled = residual.abs() / jac / tol.position;
+                        if !at_end {
+                            self.push_edge(placed, fi, which, i, lifted_el);
                         }
                     }
                 }
             }
         }
         self.unknowns.iter().fold(0.0, |m, u| m.max(u.scaled))
+    }
+
+    /// The unknown of the interior contact point of feature `fi` at node `i`.
+    fn push_point(&mut self, placed: &Placed<'_>, fi: usize, i: usize, side: Side) {
+        let (nodes, system) = (placed.nodes, placed.system);
+        let length = nodes[placed.last()].s;
+        let residual = system.u[2 * i + 1] - nodes[i].obstacle(side).1;
+        let bend = 0.5 * (bend_at(nodes, system, i - 1, i, side) + bend_at(nodes, system, i, i, side));
+        // The point is at most |F| / (w'' − g'') from its place (J ≥ w'' − g'').
+        let reach = (bend * side.sign()).max(1.0 / length);
+        self.unknowns.push(Unknown {
+            feature: fi,
+            which: Which::Point,
+            node: i,
+            residual,
+            scaled: residual.abs() / reach / placed.tol.position,
+            target: 0.0,
+            reaction: system.reaction(2 * i),
+            bend,
+            stiffness: 0.0,
+        });
+    }
+
+    /// The unknown of zone edge `which` of feature `fi` at node `i`, next to the lifted
+    /// element `lifted_el`, unless it is held at a jump in `EI κ`.
+    fn push_edge(&mut self, placed: &Placed<'_>, fi: usize, which: Which, i: usize, lifted_el: usize) {
+        let (nodes, system, tol, peel) = (placed.nodes, placed.system, placed.tol, placed.peel);
+        let inward = if which == Which::Start { 1.0 } else { -1.0 };
+        let target = if peel.is_off() { 0.0 } else { inward * peel.couple(system.elements[lifted_el].ei) };
+        let residual = system.reaction(2 * i + 1) - target;
+        // An edge held at a jump in EIκ by a couple pushing it outward cannot move: that
+        // couple is a matter for the structure, not for Newton.
+        if placed.jump_at(nodes[i].s) && residual * inward < 0.0 {
+            return;
+        }
+        let reaction = system.reaction(2 * i);
+        let bend = bend_at(nodes, system, lifted_el, i, Side::Ground);
+        let j = self.unknowns.len();
+        self.unknowns.push(Unknown {
+            feature: fi,
+            which,
+            node: i,
+            residual,
+            scaled: 0.0,
+            target,
+            reaction,
+            bend,
+            stiffness: f64::NAN,
+        });
+        // The edge's stiffness costs a forward substitution: only when it matters (the
+        // Jacobian computes it later if another unknown needs a step).
+        if residual.abs() > tol.couple {
+            let k = self.edge_stiffness(j, system);
+            let jac = (reaction + k * bend).max(reaction.abs()).max(tol.force);
+            self.unknowns[j].stiffness = k;
+            self.unknowns[j].scaled = residual.abs() / jac / tol.position;
+        }
     }
 
     /// Response of the free nodal unknowns to a unit move of unknown `j`, into `out`: for a

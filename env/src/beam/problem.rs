@@ -24,6 +24,10 @@ pub struct Cell {
     pub load: f64,
 }
 
+/// Consecutive cells must meet, and the last end at the beam's length, to this fraction of
+/// the length (round-off of the boundaries).
+const CELL_TILING: f64 = 1e-12;
+
 /// A concentrated load at one point of the beam (a payload, a tether, a wire).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PointLoad {
@@ -112,7 +116,7 @@ impl ShapeProblem {
         if self.cells.is_empty() {
             return Err(Error::invalid("beam cells", "at least one cell is needed"));
         }
-        let tol = 1e-12 * self.length;
+        let tol = CELL_TILING * self.length;
         let mut expected_start = 0.0;
         for (i, c) in self.cells.iter().enumerate() {
             finite(format_args!("cell {i} start"), c.start)?;

@@ -11,8 +11,10 @@
 //! second order, since `w'' = g''` there; the formula includes it anyway.)
 
 use super::element;
+use super::newton::Which;
 use super::shape::Shape;
 use super::solver::ShapeSolver;
+use super::system::System;
 use crate::error::{Error, Result};
 use crate::math::poly::Quartic;
 
@@ -58,67 +60,11 @@ impl ShapeSolver {
             ));
         }
         let system = self.system();
-        let nn = shape.nodes.len();
-        // b = ∂f/∂p − ∂K/∂p u, element by element (resting elements hand their weight to
-        // the ground, as in the assembly).
-        let mut b = vec![0.0; 2 * nn];
-        for (e, d) in shape.elements.iter().enumerate() {
-            let (dk, dei) = (at(&p.curvature, d.cell), at(&p.stiffness, d.cell));
-            let dq = if d.resting.is_some() { 0.0 } else { at(&p.load, d.cell) };
-            if dk == 0.0 && dq == 0.0 && dei == 0.0 {
-                continue;
-            }
-            let mut df = element::load(d.ei, dk, dq, d.h);
-            if dei != 0.0 {
-                let fk = element::load(dei, d.kappa, 0.0, d.h);
-                let k = element::stiffness(dei, d.h);
-                let u = system.element_unknowns(e);
-                for a in 0..4 {
-                    df[a] += fk[a] - (0..4).map(|c| k[a][c] * u[c]).sum::<f64>();
-                }
-            }
-            for a in 0..4 {
-                b[2 * e + a] += df[a];
-            }
-        }
+        let b = load_change(shape, system, p);
         out.nodal.clear();
         out.nodal.extend(b.iter().enumerate().map(|(i, v)| if system.is_fixed(i) { 0.0 } else { *v }));
         system.solve_again(&mut out.nodal);
-        // The contacts' own motion.
-        let newton = self.newton();
-        let m = newton.unknowns.len();
-        if m > 0 {
-            let mut jac = newton.clone();
-            let j = jac.jacobian(system).to_vec();
-            let mut rate: Vec<f64> = (0..m)
-                .map(|i| {
-                    let u = newton.unknowns[i];
-                    let theta = 2 * u.node + 1;
-                    let mut rate = -newton.residual_change(i, system, &out.nodal, b[theta]);
-                    // A peel couple √(2γEI) moves with the lifted side's stiffness.
-                    if u.target != 0.0 {
-                        let lifted = if u.which == super::newton::Which::Start { u.node - 1 } else { u.node };
-                        let d = &shape.elements[lifted];
-                        rate += u.target * at(&p.stiffness, d.cell) / (2.0 * d.ei);
-                    }
-                    rate
-                })
-                .collect();
-            let mut a = j.clone();
-            if crate::math::dense::solve_in_place(&mut a, &mut rate, m) {
-                let mut response = Vec::new();
-                for (k, &r) in rate.iter().enumerate() {
-                    newton.move_response(k, system, &mut response);
-                    for (v, d) in out.nodal.iter_mut().zip(&response) {
-                        *v += r * d;
-                    }
-                    let u = newton.unknowns[k];
-                    if u.which != super::newton::Which::Point {
-                        out.nodal[2 * u.node + 1] += -u.bend * r;
-                    }
-                }
-            }
-        }
+        self.contact_motion(shape, p, &b, out);
         out.polys.clear();
         for (e, d) in shape.elements.iter().enumerate() {
             let u = [out.nodal[2 * e], out.nodal[2 * e + 1], out.nodal[2 * e + 2], out.nodal[2 * e + 3]];
@@ -130,6 +76,102 @@ impl ShapeSolver {
             out.polys.push(element::local_shape(&u, d.h, r));
         }
         Ok(())
+    }
+
+    /// Adds to `out.nodal` (the response with the contacts held) the response to the
+    /// contacts' own motion: the rate of each position unknown from Newton's Jacobian, times
+    /// the shape's response to moving it. `b` is the load change of [`load_change`].
+    fn contact_motion(&self, shape: &Shape, p: &Perturbation, b: &[f64], out: &mut Sensitivity) {
+        let (system, newton) = (self.system(), self.newton());
+        if newton.unknowns.is_empty() {
+            return;
+        }
+        let mut jac = newton.clone();
+        let mut rate = Vec::new();
+        if position_rates(&mut jac, system, shape, p, b, &out.nodal, &mut rate) {
+            add_contact_responses(newton, system, &rate, &mut out.nodal);
+        }
+    }
+}
+
+/// The rates of the contact-position unknowns of the last solve (`newton`'s, with the
+/// system's factorisation) for the load change `b` of [`load_change`] and the response
+/// `held` with the contacts held, into `rate` (in unknown order): `J rate = −∂r/∂p`. False
+/// when the Jacobian is singular. `newton`'s projection cache is filled on the way.
+pub(super) fn position_rates(
+    newton: &mut super::newton::Newton,
+    system: &System,
+    shape: &Shape,
+    p: &Perturbation,
+    b: &[f64],
+    held: &[f64],
+    rate: &mut Vec<f64>,
+) -> bool {
+    let m = newton.unknowns.len();
+    let mut a = newton.jacobian(system).to_vec();
+    rate.clear();
+    rate.extend((0..m).map(|i| {
+        let u = newton.unknowns[i];
+        let theta = 2 * u.node + 1;
+        let mut rate = -newton.residual_change(i, system, held, b[theta]);
+        // A peel couple √(2γEI) moves with the lifted side's stiffness.
+        if u.target != 0.0 {
+            let lifted = if u.which == Which::Start { u.node - 1 } else { u.node };
+            let d = &shape.elements[lifted];
+            rate += u.target * at(&p.stiffness, d.cell) / (2.0 * d.ei);
+        }
+        rate
+    }));
+    crate::math::dense::solve_in_place(&mut a, rate, m)
+}
+
+/// Adds to `nodal` the shape's response to the contact-position rates `rate` (in unknown
+/// order).
+pub(super) fn add_contact_responses(newton: &super::newton::Newton, system: &System, rate: &[f64], nodal: &mut [f64]) {
+    let mut response = Vec::new();
+    for (k, &r) in rate.iter().enumerate() {
+        newton.move_response(k, system, &mut response);
+        for (v, d) in nodal.iter_mut().zip(&response) {
+            *v += r * d;
+        }
+        let u = newton.unknowns[k];
+        if u.which != Which::Point {
+            nodal[2 * u.node + 1] += -u.bend * r;
+        }
+    }
+}
+
+/// `b = ∂f/∂p − ∂K/∂p u` of `shape`, element by element (resting elements hand their weight
+/// to the ground, as in the assembly).
+fn load_change(shape: &Shape, system: &System, p: &Perturbation) -> Vec<f64> {
+    let mut b = Vec::new();
+    load_change_into(shape, system, p, &mut b);
+    b
+}
+
+/// [`load_change`] into a reused buffer.
+pub(super) fn load_change_into(shape: &Shape, system: &System, p: &Perturbation, b: &mut Vec<f64>) {
+    let nn = shape.nodes.len();
+    b.clear();
+    b.resize(2 * nn, 0.0);
+    for (e, d) in shape.elements.iter().enumerate() {
+        let (dk, dei) = (at(&p.curvature, d.cell), at(&p.stiffness, d.cell));
+        let dq = if d.resting.is_some() { 0.0 } else { at(&p.load, d.cell) };
+        if dk == 0.0 && dq == 0.0 && dei == 0.0 {
+            continue;
+        }
+        let mut df = element::load(d.ei, dk, dq, d.h);
+        if dei != 0.0 {
+            let fk = element::load(dei, d.kappa, 0.0, d.h);
+            let k = element::stiffness(dei, d.h);
+            let u = system.element_unknowns(e);
+            for a in 0..4 {
+                df[a] += fk[a] - (0..4).map(|c| k[a][c] * u[c]).sum::<f64>();
+            }
+        }
+        for a in 0..4 {
+            b[2 * e + a] += df[a];
+        }
     }
 }
 

@@ -118,12 +118,14 @@ impl Shape {
     }
 
     /// Height w(s) of the beam's reference line above the nominal floor (m).
+    #[inline]
     pub fn height(&self, s: f64) -> f64 {
         let (e, t) = self.locate(s);
         self.polys[e].eval(t)
     }
 
     /// Slope w'(s) (rad, small-slope).
+    #[inline]
     pub fn slope(&self, s: f64) -> f64 {
         let (e, t) = self.locate(s);
         self.polys[e].d1(t) / self.elements[e].h
@@ -157,6 +159,7 @@ impl Shape {
 
     /// Horizontal distance of the point at arc length `s` from the back end (s = 0),
     /// `X(s) = s − ∫₀ˢ ½ w'²` (m).
+    #[inline]
     pub fn x_of(&self, s: f64) -> f64 {
         s - self.contraction_to(s)
     }

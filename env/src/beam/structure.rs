@@ -16,19 +16,27 @@ use super::tolerances::Tolerances;
 use crate::error::Result;
 
 /// Solves the nodal obstacle problem on `nodes` (base nodes) and reads the structure off it.
+/// The active-set iterations start from the beam lying flat, or, with `start`, from the
+/// nodes inside its features touching (a nearby solution's structure: the problem is convex
+/// without adhesion, so the start only decides how many iterations it takes).
 pub fn find_structure(
     problem: &ShapeProblem,
     nodes: &mut [Node],
     system: &mut System,
     tol: &Tolerances,
     max_iterations: usize,
+    start: Option<&Structure>,
 ) -> Result<Structure> {
-    if problem.ground.is_some() {
-        for n in nodes.iter_mut() {
-            if n.support.is_none() {
-                n.contact = NodeContact::Pinned(Side::Ground);
+    match start {
+        Some(structure) => touch_inside(structure, nodes),
+        None if problem.ground.is_some() => {
+            for n in nodes.iter_mut() {
+                if n.support.is_none() {
+                    n.contact = NodeContact::Pinned(Side::Ground);
+                }
             }
         }
+        None => nodes.iter_mut().for_each(|n| n.contact = NodeContact::Free),
     }
     settle(problem, nodes, system, ContactModel::Pinned, tol, max_iterations)?;
     let mut features = Vec::new();
@@ -65,4 +73,67 @@ pub fn find_structure(
     let mut s = Structure { features };
     s.normalize(tol.min_gap);
     Ok(s)
+}
+
+/// Pins the unsupported nodes inside a feature of `structure` (a zone's span, the node
+/// nearest a point) to its obstacle and frees the others.
+fn touch_inside(structure: &Structure, nodes: &mut [Node]) {
+    for n in nodes.iter_mut() {
+        n.contact = NodeContact::Free;
+    }
+    for f in &structure.features {
+        let touching = NodeContact::Pinned(f.side());
+        match *f {
+            Feature::Point { s, .. } => {
+                let i = super::mesh::nearest(nodes, s);
+                nodes[i].contact = touching;
+            }
+            Feature::Zone { start, end } => {
+                for n in nodes.iter_mut().filter(|n| n.s >= start && n.s <= end) {
+                    n.contact = touching;
+                }
+            }
+        }
+    }
+    for n in nodes.iter_mut().filter(|n| n.support.is_some()) {
+        n.contact = NodeContact::Free;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::beam::{Shape, ShapeSolver, SolverOptions};
+    use crate::robot::Robot;
+
+    /// A cold solve whose structure stages start from a nearby shape's contacts finds the
+    /// shape the cold solve from flat finds; with the option off it is the cold solve from
+    /// flat, bit for bit. (Its cost is measured, not asserted: on these shapes the first
+    /// stage settles from flat as fast; the saving is on the finer stages.)
+    #[test]
+    fn cold_solve_near_a_shape_finds_the_same_shape() {
+        let robot = Robot::default_robot();
+        let voltages = [[520.0, 520.0, -1500.0, 520.0, 520.0], [-300.0, 400.0, -1000.0, 200.0, 500.0]];
+        for options in [SolverOptions::default(), SolverOptions { cold_from_current: false, ..Default::default() }] {
+            let mut solver = ShapeSolver::new(options).unwrap();
+            for v in voltages {
+                let near_v: Vec<f64> = v.iter().map(|x| 0.9 * x).collect();
+                let near = solver.solve(&robot.problem(&near_v).unwrap()).unwrap();
+                let problem = robot.problem(&v).unwrap();
+                let (mut flat, mut from_near) = (Shape::default(), Shape::default());
+                solver.solve_cold_into(&problem, &mut flat).unwrap();
+                solver.solve_cold_near(&problem, &near, &mut from_near).unwrap();
+                let (a, b) = (flat.stats(), from_near.stats());
+                assert!(!a.approximate && !b.approximate, "{a:?} {b:?}");
+                for i in 0..=100 {
+                    let s = robot.length() * i as f64 / 100.0;
+                    let (wa, wb) = (flat.height(s), from_near.height(s));
+                    if options.cold_from_current {
+                        assert!((wa - wb).abs() < 1e-9, "{v:?} at s = {s}: {wa} vs {wb}");
+                    } else {
+                        assert_eq!(wa.to_bits(), wb.to_bits(), "{v:?} at s = {s}");
+                    }
+                }
+            }
+        }
+    }
 }

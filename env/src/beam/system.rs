@@ -228,9 +228,4 @@ impl System {
     pub fn len(&self) -> usize {
         self.u.len()
     }
-
-    /// True when there are no unknowns.
-    pub fn is_empty(&self) -> bool {
-        self.u.is_empty()
-    }
 }

@@ -75,85 +75,25 @@ impl Mesh {
     /// Builds the mesh of about `segments` elements for `problem` (at least one element per
     /// stretch between consecutive breakpoints).
     pub fn build(problem: &ShapeProblem, segments: usize) -> Result<Self> {
-        let length = problem.length;
-        let tol = 1e-9 * length;
-        let mut breaks: Vec<f64> = vec![0.0, length];
-        for c in &problem.cells {
-            breaks.push(c.end);
-        }
-        breaks.extend(problem.point_loads.iter().map(|p| p.s));
-        breaks.extend(problem.supports.iter().map(|p| p.s));
-        breaks.sort_by(|a, b| a.total_cmp(b));
-        let mut uniq: Vec<f64> = Vec::with_capacity(breaks.len());
-        for b in breaks {
-            let b = b.clamp(0.0, length);
-            match uniq.last() {
-                Some(&last) if b - last <= tol => {
-                    // Keep the exact ends of the beam.
-                    if b == length {
-                        *uniq.last_mut().unwrap() = length;
-                    }
-                }
-                _ => uniq.push(b),
-            }
-        }
-        if uniq.len() < 2 {
+        let breaks = breakpoints(problem);
+        if breaks.len() < 2 {
             return Err(Error::invalid("beam length", "too short to mesh"));
         }
-        let mut s = vec![0.0];
-        for w in uniq.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            let n = ((segments as f64) * (b - a) / length - 1e-9).ceil().max(1.0) as usize;
-            for k in 1..=n {
-                s.push(if k == n { b } else { a + (b - a) * k as f64 / n as f64 });
-            }
-        }
+        let s = nodes_between(&breaks, segments, problem.length);
         let mut elements = Vec::with_capacity(s.len() - 1);
         for w in s.windows(2) {
             let c = &problem.cells[problem.cell_at(0.5 * (w[0] + w[1]))];
             elements.push(ElementData { h: w[1] - w[0], stiffness: c.stiffness, curvature: c.curvature, load: c.load });
         }
-        let mut dual = vec![DualCell::default(); s.len()];
-        for j in 1..s.len() - 1 {
-            let (l, r) = (&elements[j - 1], &elements[j]);
-            let length = 0.5 * (l.h + r.h);
-            let ei = 0.5 * (l.stiffness * l.h + r.stiffness * r.h) / length;
-            let moment = 0.5 * (l.stiffness * l.curvature * l.h + r.stiffness * r.curvature * r.h) / length;
-            dual[j] = DualCell {
-                length,
-                stiffness: ei,
-                moment,
-                h_left: l.h,
-                h_right: r.h,
-                stiffness_left: l.stiffness,
-                stiffness_right: r.stiffness,
-                curvature_left: l.curvature,
-                curvature_right: r.curvature,
-            };
-        }
-        let nearest = |x: f64| nearest_node(&s, x);
+        let dual = dual_cells(&elements);
         let mut force = vec![0.0; s.len()];
         let mut couple = vec![0.0; s.len()];
         for p in &problem.point_loads {
-            let j = nearest(p.s);
+            let j = nearest_node(&s, p.s);
             force[j] += p.force_down;
             couple[j] += p.couple_ccw;
         }
-        let mut supports: Vec<NodeSupport> = Vec::new();
-        for (i, sp) in problem.supports.iter().enumerate() {
-            let node = nearest(sp.s);
-            let angle = match sp.kind {
-                SupportKind::Pinned => None,
-                SupportKind::Clamped => Some(sp.slope.atan()),
-            };
-            if let Some(other) = supports.iter().find(|o| o.node == node) {
-                return Err(Error::invalid(
-                    format_args!("support {i}"),
-                    format!("shares its node with another support at s = {} m", s[other.node]),
-                ));
-            }
-            supports.push(NodeSupport { node, height: sp.height, angle });
-        }
+        let supports = node_supports(problem, &s)?;
         Ok(Self { s, elements, dual, force, couple, supports })
     }
 
@@ -188,9 +128,102 @@ impl Mesh {
 
     /// True if the mesh has the same nodes as `s` (to rounding).
     pub fn same_nodes(&self, s: &[f64]) -> bool {
-        let tol = 1e-12 * self.s.last().copied().unwrap_or(1.0);
+        let tol = SAME_NODE * self.s.last().copied().unwrap_or(1.0);
         self.s.len() == s.len() && self.s.iter().zip(s).all(|(a, b)| (a - b).abs() <= tol)
     }
+}
+
+/// Breakpoints closer than this fraction of the rod length are one node.
+const BREAKPOINT_MERGE: f64 = 1e-9;
+/// Element counts are rounded up from a share of the segments less this, so that a share
+/// that is a whole number up to round-off gets no extra element.
+const SHARE_ROUND_OFF: f64 = 1e-9;
+/// Two meshes have the same nodes when they agree to this fraction of the rod length.
+const SAME_NODE: f64 = 1e-12;
+
+/// The sorted breakpoints of `problem`: its ends, cell boundaries, point loads and supports,
+/// those within [`BREAKPOINT_MERGE`] of the one before dropped (the exact ends kept).
+fn breakpoints(problem: &ShapeProblem) -> Vec<f64> {
+    let length = problem.length;
+    let tol = BREAKPOINT_MERGE * length;
+    let mut breaks: Vec<f64> = vec![0.0, length];
+    for c in &problem.cells {
+        breaks.push(c.end);
+    }
+    breaks.extend(problem.point_loads.iter().map(|p| p.s));
+    breaks.extend(problem.supports.iter().map(|p| p.s));
+    breaks.sort_by(|a, b| a.total_cmp(b));
+    let mut uniq: Vec<f64> = Vec::with_capacity(breaks.len());
+    for b in breaks {
+        let b = b.clamp(0.0, length);
+        match uniq.last() {
+            Some(&last) if b - last <= tol => {
+                // Keep the exact ends of the beam.
+                if b == length {
+                    *uniq.last_mut().unwrap() = length;
+                }
+            }
+            _ => uniq.push(b),
+        }
+    }
+    uniq
+}
+
+/// Nodes from 0 through every breakpoint: each stretch between two gets its share of the
+/// `segments` elements of the rod of `length`, evenly spaced, at least one.
+fn nodes_between(breaks: &[f64], segments: usize, length: f64) -> Vec<f64> {
+    let mut s = vec![0.0];
+    for w in breaks.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let n = ((segments as f64) * (b - a) / length - SHARE_ROUND_OFF).ceil().max(1.0) as usize;
+        for k in 1..=n {
+            s.push(if k == n { b } else { a + (b - a) * k as f64 / n as f64 });
+        }
+    }
+    s
+}
+
+/// The dual cell of every node (zero-length at the two ends).
+fn dual_cells(elements: &[ElementData]) -> Vec<DualCell> {
+    let mut dual = vec![DualCell::default(); elements.len() + 1];
+    for j in 1..elements.len() {
+        let (l, r) = (&elements[j - 1], &elements[j]);
+        let length = 0.5 * (l.h + r.h);
+        let ei = 0.5 * (l.stiffness * l.h + r.stiffness * r.h) / length;
+        let moment = 0.5 * (l.stiffness * l.curvature * l.h + r.stiffness * r.curvature * r.h) / length;
+        dual[j] = DualCell {
+            length,
+            stiffness: ei,
+            moment,
+            h_left: l.h,
+            h_right: r.h,
+            stiffness_left: l.stiffness,
+            stiffness_right: r.stiffness,
+            curvature_left: l.curvature,
+            curvature_right: r.curvature,
+        };
+    }
+    dual
+}
+
+/// The supports of `problem` on the nodes `s` nearest to them; two on one node are an error.
+fn node_supports(problem: &ShapeProblem, s: &[f64]) -> Result<Vec<NodeSupport>> {
+    let mut supports: Vec<NodeSupport> = Vec::new();
+    for (i, sp) in problem.supports.iter().enumerate() {
+        let node = nearest_node(s, sp.s);
+        let angle = match sp.kind {
+            SupportKind::Pinned => None,
+            SupportKind::Clamped => Some(sp.slope.atan()),
+        };
+        if let Some(other) = supports.iter().find(|o| o.node == node) {
+            return Err(Error::invalid(
+                format_args!("support {i}"),
+                format!("shares its node with another support at s = {} m", s[other.node]),
+            ));
+        }
+        supports.push(NodeSupport { node, height: sp.height, angle });
+    }
+    Ok(supports)
 }
 
 /// Index of the node of the sorted arc lengths `s` nearest to `x` (ties go right).

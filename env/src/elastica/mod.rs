@@ -72,6 +72,10 @@ pub use shape::{ElasticaShape, Reaction};
 use crate::beam::ShapeProblem;
 use crate::error::{Error, Result};
 
+/// A rod held by nothing is in equilibrium when its point couples cancel to this fraction of
+/// the largest (round-off).
+const COUPLE_BALANCE: f64 = 1e-12;
+
 /// Discretisation and convergence settings of [`solve_elastica`].
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ElasticaOptions {
@@ -138,7 +142,7 @@ pub fn solve_elastica(
         let forces = mesh.elements.iter().any(|e| e.load != 0.0) || mesh.force.iter().any(|&f| f != 0.0);
         let couples: f64 = mesh.couple.iter().sum();
         let scale = mesh.couple.iter().fold(0.0f64, |m, c| m.max(c.abs()));
-        if forces || couples.abs() > 1e-12 * scale.max(f64::MIN_POSITIVE) {
+        if forces || couples.abs() > COUPLE_BALANCE * scale.max(f64::MIN_POSITIVE) {
             return Err(Error::NoEquilibrium(
                 "no ground and no supports: nothing holds the loaded rod (remove its loads, or add a ground or a \
                  support)"

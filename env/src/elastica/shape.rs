@@ -5,6 +5,10 @@ use super::element::{hermite, hermite_slope, hermite_stationary, tangent, vertex
 use super::mesh::Mesh;
 use super::system::{node_reaction, GroundAt, NodeAngle, State};
 
+/// A stationary point of a segment's curve is a maximum when the curve still rises this
+/// far (of the segment) before it.
+const MAXIMUM_PROBE: f64 = 1e-6;
+
 /// What a node is doing at the solution.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum NodeStatus {
@@ -136,7 +140,7 @@ impl ElasticaShape {
                 let (a, b, da, db) = self.y_hermite(j);
                 for t in hermite_stationary(a, b, da, db).into_iter().flatten() {
                     let y = hermite(a, b, da, db, t);
-                    if y > best.0 && hermite_slope(a, b, da, db, t - 1e-6) > 0.0 {
+                    if y > best.0 && hermite_slope(a, b, da, db, t - MAXIMUM_PROBE) > 0.0 {
                         best = (y, self.s[j] + t * (self.s[j + 1] - self.s[j]));
                     }
                 }
@@ -211,41 +215,80 @@ impl ElasticaShape {
     }
 }
 
+/// A converged iterate, with what the shape is built from.
+pub(crate) struct Converged<'a> {
+    /// The iterate.
+    pub state: State,
+    /// What each node is doing.
+    pub status: Vec<NodeStatus>,
+    /// Which nodes are clamped.
+    pub angles: &'a [NodeAngle],
+    /// The ground under the nodes.
+    pub ground: &'a GroundAt,
+    /// Horizontal node positions (m from the back end).
+    pub x: Vec<f64>,
+    /// Newton iterations spent.
+    pub iterations: usize,
+    /// True if it came from a warm start.
+    pub warm: bool,
+}
+
 /// Builds the shape from a converged iterate.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn assemble(
-    mesh: &Mesh,
-    state: State,
-    status: Vec<NodeStatus>,
-    angles: &[NodeAngle],
-    ground: &GroundAt,
-    x: Vec<f64>,
-    iterations: usize,
-    warm: bool,
-) -> ElasticaShape {
+pub(crate) fn assemble(mesh: &Mesh, solution: Converged<'_>) -> ElasticaShape {
+    let theta = node_angles(mesh, &solution.state, solution.angles);
+    let (reactions, contacts) = reactions_and_contacts(mesh, &solution);
+    let ne = mesh.nodes() - 1;
+    let Converged { state, status, x, iterations, warm, .. } = solution;
+    ElasticaShape {
+        length: mesh.s[ne],
+        s: mesh.s.clone(),
+        x,
+        y: state.y.clone(),
+        theta,
+        status,
+        reactions,
+        contacts,
+        total_load: mesh.total_load(),
+        iterations,
+        warm,
+        state,
+    }
+}
+
+/// The tangent angle at every node: a clamp's, the end segments' continued by half their
+/// free curvature, the tangent of the two segments' arcs inside.
+fn node_angles(mesh: &Mesh, state: &State, angles: &[NodeAngle]) -> Vec<f64> {
     let n = mesh.nodes();
     let ne = n - 1;
     let el = &mesh.elements;
-    let theta: Vec<f64> = (0..n)
+    (0..n)
         .map(|j| match angles[j] {
             NodeAngle::Clamped(a) => a,
             NodeAngle::Free if j == 0 => state.theta[0] - 0.5 * el[0].curvature * el[0].h,
             NodeAngle::Free if j == ne => state.theta[ne - 1] + 0.5 * el[ne - 1].curvature * el[ne - 1].h,
             NodeAngle::Free => tangent(&mesh.dual[j], [state.theta[j - 1], state.theta[j]]).v,
         })
-        .collect();
+        .collect()
+}
+
+/// The support and ground reactions in order of `s`, and the contact intervals (runs of
+/// contact nodes; a tangent point at its exact place).
+fn reactions_and_contacts(mesh: &Mesh, solution: &Converged<'_>) -> (Vec<Reaction>, Vec<(f64, f64)>) {
+    let (state, ground) = (&solution.state, solution.ground);
+    let n = mesh.nodes();
+    let ne = n - 1;
     let mut reactions = Vec::new();
     let mut contacts: Vec<(f64, f64)> = Vec::new();
     let mut last_contact: Option<usize> = None;
     for j in 0..n {
-        let at = match status[j] {
+        let at = match solution.status[j] {
             NodeStatus::Free => None,
             NodeStatus::Support => {
-                reactions.push(Reaction { s: mesh.s[j], force: node_reaction(mesh, &state, j), ground: false });
+                reactions.push(Reaction { s: mesh.s[j], force: node_reaction(mesh, state, j), ground: false });
                 None
             }
             NodeStatus::Contact => {
-                reactions.push(Reaction { s: mesh.s[j], force: node_reaction(mesh, &state, j), ground: true });
+                reactions.push(Reaction { s: mesh.s[j], force: node_reaction(mesh, state, j), ground: true });
                 Some(mesh.s[j])
             }
             NodeStatus::Vertex => {
@@ -265,18 +308,5 @@ pub(crate) fn assemble(
             last_contact = Some(j);
         }
     }
-    ElasticaShape {
-        length: mesh.s[ne],
-        s: mesh.s.clone(),
-        x,
-        y: state.y.clone(),
-        theta,
-        status,
-        reactions,
-        contacts,
-        total_load: mesh.total_load(),
-        iterations,
-        warm,
-        state,
-    }
+    (reactions, contacts)
 }

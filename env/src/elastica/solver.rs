@@ -5,7 +5,7 @@
 use super::element::vertex;
 use super::mesh::Mesh;
 use super::shape::{self, ElasticaShape, NodeStatus};
-use super::system::{newton_step, GroundAt, NodeAngle, NodeRow, State, Step, Workspace};
+use super::system::{newton_step, GroundAt, Linearization, NodeAngle, NodeRow, State, Step, Workspace};
 use super::ElasticaOptions;
 
 mod contacts;
@@ -71,7 +71,6 @@ struct Solve<'a> {
     at: GroundAt,
     x: Vec<f64>,
     gap_tol: f64,
-    trace: bool,
     /// How many nodes an edge of a contact zone may release at once (doubles while zones
     /// keep shrinking, resets when a release overshoots).
     boost: usize,
@@ -99,6 +98,53 @@ enum Start {
     Flat,
 }
 
+/// A warm start's rod length may differ from the problem's by this fraction (round-off).
+const WARM_LENGTH_MATCH: f64 = 1e-12;
+
+/// A node is caught by the ground when it lies deeper than this fraction of the rod length
+/// below it (round-off of the heights is not a penetration).
+const GAP_TOLERANCE: f64 = 1e-11;
+
+/// A penalty stage is over when its spring set no longer changes and the step is below this.
+const PENALTY_SETTLED_STEP: f64 = 1e-6;
+
+/// Convergence is predicted from Newton's quadratic rate only once the step is within this
+/// factor of the tolerance …
+const NEAR_TOLERANCE: f64 = 1e3;
+/// … and shrank by more than this factor in one iteration (the quadratic regime).
+const QUADRATIC_DROP: f64 = 1e-2;
+
+/// A rod on one contact rolls off when its centre of mass lies beyond the radius of
+/// curvature there by more than this relative margin (round-off of a balanced rod is not).
+const ROLL_MARGIN: f64 = 1e-9;
+
+impl Start {
+    /// The Newton iterations this start may take out of the `remaining` ones.
+    fn budget(self, remaining: usize) -> usize {
+        match self {
+            Start::Warm => remaining.min(WARM_BUDGET),
+            Start::SmallSlope => remaining.min(SMALL_SLOPE_BUDGET),
+            Start::Flat => remaining,
+        }
+    }
+}
+
+/// The starts to try, in order: the warm one if there is one, the small-slope one on a
+/// ground when asked for, and the flat one, the fallback of every solve.
+fn plan(warm: bool, ground: bool, cold: ColdStart) -> Vec<Start> {
+    let mut plan = Vec::with_capacity(3);
+    if warm {
+        plan.push(Start::Warm);
+    }
+    if ground && cold == ColdStart::SmallSlope {
+        plan.push(Start::SmallSlope);
+    }
+    plan.push(Start::Flat);
+    plan
+}
+
+/// Solves `problem` on `mesh` (`gauge`: nothing but the gauge orients the rod), from `warm`
+/// if it is a usable start, else as `cold` says.
 pub(crate) fn solve(
     problem: &ShapeProblem,
     mesh: &Mesh,
@@ -108,9 +154,8 @@ pub(crate) fn solve(
     cold: ColdStart,
 ) -> Result<ElasticaShape> {
     let ground = problem.ground.as_ref();
-    let n = mesh.nodes();
-    let length = mesh.s[n - 1];
-    let mut angles = vec![NodeAngle::Free; n];
+    let length = mesh.s[mesh.nodes() - 1];
+    let mut angles = vec![NodeAngle::Free; mesh.nodes()];
     for sp in &mesh.supports {
         if let Some(a) = sp.angle {
             angles[sp.node] = NodeAngle::Clamped(a);
@@ -121,89 +166,32 @@ pub(crate) fn solve(
     // better guess then.
     let warm = warm.filter(|w| {
         w.s.len() >= 2
-            && (w.length - length).abs() <= 1e-12 * length
+            && (w.length - length).abs() <= WARM_LENGTH_MATCH * length
             && !(ground.is_some() && w.status.iter().all(|st| *st == NodeStatus::Contact))
     });
-    let mut plan = Vec::with_capacity(3);
-    if warm.is_some() {
-        plan.push(Start::Warm);
-    }
-    if ground.is_some() && cold == ColdStart::SmallSlope {
-        plan.push(Start::SmallSlope);
-    }
-    plan.push(Start::Flat);
     // A start that fails (a singular first step, no convergence) hands over to the next,
     // more robust one; the iterations of every attempt are counted.
     let mut spent = 0;
     let mut failure = None;
-    for start in plan {
-        let mut sv = Solve {
-            mesh,
-            ground,
-            // The back end's tangent horizontal: the first midpoint is κ h/2 further round.
-            gauge: gauge.then(|| 0.5 * mesh.elements[0].curvature * mesh.elements[0].h),
-            opts,
-            state: State::default(),
-            nodes: vec![Node::Free; n],
-            angles: angles.clone(),
-            at: GroundAt { height: vec![0.0; n], angle: vec![0.0; n] },
-            x: vec![0.0; n],
-            gap_tol: 1e-11 * length,
-            trace: std::env::var_os("INCHWORM_ELASTICA_TRACE").is_some(),
-            boost: 1,
-            iterations: 0,
-        };
-        let ready = match start {
-            Start::Warm => {
-                sv.start_warm(warm.unwrap());
-                sv.warm_contacts_plausible(problem)
-            }
-            Start::SmallSlope => {
-                sv.start_flat();
-                sv.start_small_slope(problem)
-            }
-            Start::Flat => {
-                sv.start_flat();
-                true
-            }
-        };
-        if !ready {
+    for start in plan(warm.is_some(), ground.is_some(), cold) {
+        let mut sv = Solve::new(mesh, ground, gauge, opts, angles.clone());
+        if !sv.begin(start, warm, problem) {
             continue;
         }
         let remaining = opts.max_iterations.saturating_sub(spent);
         if remaining == 0 {
             break;
         }
-        let budget = match start {
-            Start::Warm => remaining.min(WARM_BUDGET),
-            Start::SmallSlope => remaining.min(SMALL_SLOPE_BUDGET),
-            Start::Flat => remaining,
-        };
-        let result = sv.run(start == Start::Flat && ground.is_some(), budget);
+        let result = sv.run(start == Start::Flat && ground.is_some(), start.budget(remaining));
         spent += sv.iterations;
         let result = result.and_then(|()| match sv.instability() {
             Some(why) => Err(Error::NonConvergence(format!("elastica converged to an unstable equilibrium: {why}"))),
             None => Ok(()),
         });
         match result {
-            Ok(()) => {
-                let status: Vec<NodeStatus> = sv
-                    .nodes
-                    .iter()
-                    .map(|v| match v {
-                        Node::Hard | Node::Spring => NodeStatus::Contact,
-                        Node::Vertex => NodeStatus::Vertex,
-                        Node::Support => NodeStatus::Support,
-                        Node::Free => NodeStatus::Free,
-                    })
-                    .collect();
-                let warm_used = start == Start::Warm;
-                return Ok(shape::assemble(mesh, sv.state, status, &sv.angles, &sv.at, sv.x, spent, warm_used));
-            }
+            Ok(()) => return Ok(sv.into_shape(spent, start == Start::Warm)),
             Err(e) => {
-                if sv.trace {
-                    eprintln!("elastica start {start:?} failed after {} iterations: {e}", sv.iterations);
-                }
+                tracing::debug!(?start, iterations = sv.iterations, error = %e, "elastica start failed");
                 failure = Some(e)
             }
         }
@@ -211,7 +199,28 @@ pub(crate) fn solve(
     Err(failure.unwrap_or_else(|| Error::NonConvergence("elastica: no start available".into())))
 }
 
-impl Solve<'_> {
+/// The buffers and memory of one [`Solve::run`].
+struct Iteration {
+    /// Spring stiffnesses of the penalty stages (empty without a penalty phase).
+    stages: Vec<f64>,
+    /// The current penalty stage (`stages.len()` once the exact phase began).
+    stage: usize,
+    rows: Vec<NodeRow>,
+    ws: Workspace,
+    step: Step,
+    /// The last step's size (relative).
+    last: f64,
+    /// The step before, while the iteration converges undamped with a settled contact set.
+    prev: Option<f64>,
+    /// Recent contact sets, to detect a cycle of the active set.
+    history: Vec<Vec<Node>>,
+    /// The contact set is frozen (a cycle was broken).
+    frozen: bool,
+}
+
+impl<'a> Solve<'a> {
+    /// The height row of every node: free, held on the ground or a support, or on a penalty
+    /// spring of `stiffness` per unit length.
     fn rows(&self, rows: &mut Vec<NodeRow>, stiffness: f64) {
         let m = self.mesh;
         rows.clear();
@@ -235,102 +244,214 @@ impl Solve<'_> {
         }
     }
 
+    /// A solve of `mesh` starting nowhere yet: every node free, the given node angles.
+    fn new(
+        mesh: &'a Mesh,
+        ground: Option<&'a ObstacleProfile>,
+        gauge: bool,
+        opts: &'a ElasticaOptions,
+        angles: Vec<NodeAngle>,
+    ) -> Self {
+        let n = mesh.nodes();
+        Solve {
+            mesh,
+            ground,
+            // The back end's tangent horizontal: the first midpoint is κ h/2 further round.
+            gauge: gauge.then(|| 0.5 * mesh.elements[0].curvature * mesh.elements[0].h),
+            opts,
+            state: State::default(),
+            nodes: vec![Node::Free; n],
+            angles,
+            at: GroundAt { height: vec![0.0; n], angle: vec![0.0; n] },
+            x: vec![0.0; n],
+            gap_tol: GAP_TOLERANCE * mesh.s[n - 1],
+            boost: 1,
+            iterations: 0,
+        }
+    }
+
+    /// Sets up the iterate of `start`; false when that start does not apply (a warm start
+    /// whose contacts are implausible, a small-slope solve that fails).
+    fn begin(&mut self, start: Start, warm: Option<&ElasticaShape>, problem: &ShapeProblem) -> bool {
+        match (start, warm) {
+            (Start::Warm, Some(w)) => {
+                self.start_warm(w);
+                self.warm_contacts_plausible(problem)
+            }
+            (Start::Warm, None) => false,
+            (Start::SmallSlope, _) => {
+                self.start_flat();
+                self.start_small_slope(problem)
+            }
+            (Start::Flat, _) => {
+                self.start_flat();
+                true
+            }
+        }
+    }
+
+    /// The converged solve as a shape, after `iterations` in all.
+    fn into_shape(self, iterations: usize, warm: bool) -> ElasticaShape {
+        let status: Vec<NodeStatus> = self
+            .nodes
+            .iter()
+            .map(|v| match v {
+                Node::Hard | Node::Spring => NodeStatus::Contact,
+                Node::Vertex => NodeStatus::Vertex,
+                Node::Support => NodeStatus::Support,
+                Node::Free => NodeStatus::Free,
+            })
+            .collect();
+        let solution = shape::Converged {
+            state: self.state,
+            status,
+            angles: &self.angles,
+            ground: &self.at,
+            x: self.x,
+            iterations,
+            warm,
+        };
+        shape::assemble(self.mesh, solution)
+    }
+
     /// Newton iterations until the contact state is settled and the step is below the
     /// tolerance.
     fn run(&mut self, penalty: bool, budget: usize) -> Result<()> {
+        let mut run = Iteration {
+            stages: self.penalty_stages(penalty),
+            stage: 0,
+            rows: Vec::new(),
+            ws: Workspace::default(),
+            step: Step::default(),
+            last: f64::INFINITY,
+            prev: None,
+            history: Vec::new(),
+            frozen: false,
+        };
+        for it in 1..=budget {
+            self.iterations = it;
+            if self.iterate(it, &mut run)? {
+                return Ok(());
+            }
+        }
+        Err(Error::NonConvergence(format!(
+            "elastica: no convergence in {budget} iterations (last step {:.3e}, tolerance {:.1e})",
+            run.last, self.opts.tolerance
+        )))
+    }
+
+    /// Spring stiffnesses of the penalty stages: foundation lengths [`PENALTY_STAGES`] of
+    /// the rod, at least three of its longest segments. None without a penalty phase.
+    fn penalty_stages(&self, penalty: bool) -> Vec<f64> {
+        if !penalty {
+            return vec![];
+        }
         let m = self.mesh;
         let length = m.s[m.nodes() - 1];
         let ei_max = m.elements.iter().fold(0.0f64, |a, e| a.max(e.stiffness));
         let h_max = m.elements.iter().fold(0.0f64, |a, e| a.max(e.h));
-        let stages: Vec<f64> = if !penalty {
-            vec![]
-        } else {
-            PENALTY_STAGES.iter().map(|f| ei_max / (f * length).max(3.0 * h_max).powi(4)).collect()
+        PENALTY_STAGES.iter().map(|f| ei_max / (f * length).max(3.0 * h_max).powi(4)).collect()
+    }
+
+    /// Newton iteration `it`: one damped step, then the contact update. True once converged.
+    fn iterate(&mut self, it: usize, run: &mut Iteration) -> Result<bool> {
+        let penalty = run.stages.get(run.stage).copied();
+        self.rows(&mut run.rows, penalty.unwrap_or(0.0));
+        let at = Linearization {
+            mesh: self.mesh,
+            state: &self.state,
+            rows: &run.rows,
+            angles: &self.angles,
+            gauge: self.gauge,
+            ground: &self.at,
         };
-        let mut stage = 0;
-        let mut rows = Vec::new();
-        let mut ws = Workspace::default();
-        let mut step = Step::default();
-        let mut last = f64::INFINITY;
-        let mut prev: Option<f64> = None;
-        let mut history: Vec<Vec<Node>> = Vec::new();
-        let mut frozen = false;
-        for it in 1..=budget {
-            self.iterations = it;
-            let penalty = stages.get(stage).copied();
-            self.rows(&mut rows, penalty.unwrap_or(0.0));
-            newton_step(m, &self.state, &rows, &self.angles, self.gauge, &self.at, &mut ws, &mut step).map_err(
-                |e| {
-                    Error::NoEquilibrium(format!(
-                        "elastica Newton matrix singular at unknown {} (iteration {it}): a rigid motion is held by \
-                     nothing (a single pin, no contact), or the contact set is degenerate",
-                        e.0
-                    ))
-                },
-            )?;
-            let dmax = step.theta.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            let alpha = if dmax > MAX_ANGLE_STEP { MAX_ANGLE_STEP / dmax } else { 1.0 };
-            let st = &mut self.state;
-            for e in 0..st.theta.len() {
-                st.theta[e] += alpha * step.theta[e];
-                st.shear[e] += alpha * step.shear[e];
+        newton_step(&at, &mut run.ws, &mut run.step).map_err(|e| {
+            Error::NoEquilibrium(format!(
+                "elastica Newton matrix singular at unknown {} (iteration {it}): a rigid motion is held by nothing (a \
+                 single pin, no contact), or the contact set is degenerate",
+                e.0
+            ))
+        })?;
+        let alpha = self.take_step(&run.step, it, &mut run.last)?;
+        let last = run.last;
+        self.horizontal();
+        let changed = if penalty.is_some() {
+            self.update_springs()
+        } else if run.frozen {
+            false
+        } else {
+            let changed = self.update_contacts();
+            if changed && last <= CYCLE_STEP {
+                run.frozen = self.break_cycle(&mut run.history);
             }
-            for j in 0..st.y.len() {
-                st.y[j] += alpha * step.y[j];
-                if let Some(mu) = st.vertex[j].as_mut() {
-                    *mu += alpha * step.vertex[j];
-                }
-            }
-            let finite = st.theta.iter().chain(&st.y).chain(&st.shear).all(|v| v.is_finite());
-            if !finite {
-                return Err(Error::NonConvergence(format!("elastica iterate not finite at iteration {it}")));
-            }
-            let ymax = step.y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            last = alpha * dmax.max(ymax / length);
-            self.horizontal();
-            let changed = if penalty.is_some() {
-                self.update_springs()
-            } else if frozen {
-                false
-            } else {
-                let changed = self.update_contacts();
-                if changed && last <= CYCLE_STEP {
-                    frozen = self.break_cycle(&mut history);
-                }
-                changed
-            };
-            if self.trace {
-                self.print_trace(it, penalty, alpha, last, changed);
-            }
-            if penalty.is_some() {
-                if !changed && last <= 1e-6 {
-                    stage += 1;
-                    if stage == stages.len() {
-                        for v in self.nodes.iter_mut() {
-                            if *v == Node::Spring {
-                                *v = Node::Hard;
-                            }
-                        }
-                        self.update_contacts();
-                    }
-                }
-            } else if !changed && alpha == 1.0 {
-                // Converged when the step is below the tolerance, or when it is small and
-                // Newton's quadratic rate predicts the next one is: δ_{k+1} ≈ δ_k³ / δ_{k−1}².
-                let small = last <= 1e3 * self.opts.tolerance;
-                let predicted = prev.filter(|&p| small && last < 1e-2 * p).map(|p| last * (last / p).powi(2));
-                if last <= self.opts.tolerance || predicted.is_some_and(|p| p <= self.opts.tolerance) {
-                    return Ok(());
-                }
-                prev = Some(last);
-                continue;
-            }
-            prev = None;
+            changed
+        };
+        if tracing::enabled!(tracing::Level::TRACE) {
+            self.trace_iteration(it, penalty, alpha, last, changed);
         }
-        Err(Error::NonConvergence(format!(
-            "elastica: no convergence in {budget} iterations (last step {last:.3e}, tolerance {:.1e})",
-            self.opts.tolerance
-        )))
+        if penalty.is_some() {
+            if !changed && last <= PENALTY_SETTLED_STEP {
+                self.next_penalty_stage(run);
+            }
+        } else if !changed && alpha == 1.0 {
+            if self.converged(last, run.prev) {
+                return Ok(true);
+            }
+            run.prev = Some(last);
+            return Ok(false);
+        }
+        run.prev = None;
+        Ok(false)
+    }
+
+    /// Applies `step`, scaled down to at most [`MAX_ANGLE_STEP`]; writes its relative size to
+    /// `last` and returns the scale. Errors if the iterate is no longer finite.
+    fn take_step(&mut self, step: &Step, it: usize, last: &mut f64) -> Result<f64> {
+        let length = self.mesh.s[self.mesh.nodes() - 1];
+        let dmax = step.theta.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let alpha = if dmax > MAX_ANGLE_STEP { MAX_ANGLE_STEP / dmax } else { 1.0 };
+        let st = &mut self.state;
+        for e in 0..st.theta.len() {
+            st.theta[e] += alpha * step.theta[e];
+            st.shear[e] += alpha * step.shear[e];
+        }
+        for j in 0..st.y.len() {
+            st.y[j] += alpha * step.y[j];
+            if let Some(mu) = st.vertex[j].as_mut() {
+                *mu += alpha * step.vertex[j];
+            }
+        }
+        let finite = st.theta.iter().chain(&st.y).chain(&st.shear).all(|v| v.is_finite());
+        if !finite {
+            return Err(Error::NonConvergence(format!("elastica iterate not finite at iteration {it}")));
+        }
+        let ymax = step.y.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        *last = alpha * dmax.max(ymax / length);
+        Ok(alpha)
+    }
+
+    /// The next penalty stage; after the last, the springs become hard contacts and the
+    /// exact phase begins.
+    fn next_penalty_stage(&mut self, run: &mut Iteration) {
+        run.stage += 1;
+        if run.stage == run.stages.len() {
+            for v in self.nodes.iter_mut() {
+                if *v == Node::Spring {
+                    *v = Node::Hard;
+                }
+            }
+            self.update_contacts();
+        }
+    }
+
+    /// Converged when the step `last` is below the tolerance, or when it is small and
+    /// Newton's quadratic rate predicts the next one is: `δ_{k+1} ≈ δ_k³ / δ_{k−1}²` from the
+    /// step before, `prev`.
+    fn converged(&self, last: f64, prev: Option<f64>) -> bool {
+        let tolerance = self.opts.tolerance;
+        let small = last <= NEAR_TOLERANCE * tolerance;
+        let predicted = prev.filter(|&p| small && last < QUADRATIC_DROP * p).map(|p| last * (last / p).powi(2));
+        last <= tolerance || predicted.is_some_and(|p| p <= tolerance)
     }
 
     /// Detects a cycle of the active-set iteration (a contact set seen in the last few
@@ -359,13 +480,12 @@ impl Solve<'_> {
             };
         }
         self.nodes = best;
-        if self.trace {
-            eprintln!("elastica: active-set cycle of {} states, contact set frozen", history.len() - 1 - first);
-        }
+        tracing::debug!(states = history.len() - 1 - first, "elastica: active-set cycle, contact set frozen");
         true
     }
 
-    fn print_trace(&self, it: usize, penalty: Option<f64>, alpha: f64, last: f64, changed: bool) {
+    /// One iteration as a `tracing` trace event: the step and the contact runs.
+    fn trace_iteration(&self, it: usize, penalty: Option<f64>, alpha: f64, last: f64, changed: bool) {
         let runs = |want: &dyn Fn(Node) -> bool| {
             let mut out: Vec<(usize, usize)> = Vec::new();
             for (j, v) in self.nodes.iter().enumerate() {
@@ -378,10 +498,15 @@ impl Solve<'_> {
             }
             out
         };
-        eprintln!(
-            "elastica it {it} penalty {penalty:?} alpha {alpha:.3} step {last:.3e} changed {changed} held {:?} vertex {:?}",
-            runs(&|v| matches!(v, Node::Hard | Node::Spring)),
-            runs(&|v| v == Node::Vertex)
+        tracing::trace!(
+            iteration = it,
+            ?penalty,
+            alpha,
+            step = last,
+            changed,
+            held = ?runs(&|v| matches!(v, Node::Hard | Node::Spring)),
+            vertex = ?runs(&|v| v == Node::Vertex),
+            "elastica iteration"
         );
     }
 
@@ -460,7 +585,7 @@ impl Solve<'_> {
                 kr.v
             }
         };
-        (height * curvature > 1.0 + 1e-9).then(|| {
+        (height * curvature > 1.0 + ROLL_MARGIN).then(|| {
             format!(
                 "resting on one point (s = {:.4} m) with the centre of mass {:.3e} m above it, beyond the radius of \
                  curvature there",

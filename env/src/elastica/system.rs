@@ -85,23 +85,58 @@ pub enum NodeAngle {
     Clamped(f64),
 }
 
-/// Assembles and solves the Newton system at `state`. `rows` says how each node's height row
-/// is treated, `angles` which nodes are clamped; `gauge` fixes the first segment angle
-/// (`Some(θ₀)`) for a rod that nothing else orients.
-#[allow(clippy::too_many_arguments)]
-pub fn newton_step(
-    mesh: &Mesh,
-    state: &State,
-    rows: &[NodeRow],
-    angles: &[NodeAngle],
-    gauge: Option<f64>,
-    ground: &GroundAt,
-    ws: &mut Workspace,
-    step: &mut Step,
-) -> Result<(), Singular> {
-    assemble(mesh, state, rows, angles, gauge, ground, ws);
-    ws.lu.factor(1e-14)?;
+/// Pivots of the Newton matrix's LU below this (relative) mean a singular system: a rigid
+/// motion nothing holds.
+const PIVOT_TOLERANCE: f64 = 1e-14;
+
+/// Where the Newton system is linearised: the mesh, the iterate, and how each node is held.
+#[derive(Clone, Copy, Debug)]
+pub struct Linearization<'a> {
+    /// The mesh.
+    pub mesh: &'a Mesh,
+    /// The iterate.
+    pub state: &'a State,
+    /// How each node's height row is treated.
+    pub rows: &'a [NodeRow],
+    /// Which nodes are clamped.
+    pub angles: &'a [NodeAngle],
+    /// The first segment angle, fixed (`Some(θ₀)`) for a rod that nothing else orients.
+    pub gauge: Option<f64>,
+    /// The ground under the nodes.
+    pub ground: &'a GroundAt,
+}
+
+/// Positions of the unknowns of each node in the node-by-node ordering.
+struct Layout<'a> {
+    base: &'a [usize],
+    vertex: &'a [Option<f64>],
+}
+
+impl Layout<'_> {
+    /// The height `y_j`.
+    fn y(&self, j: usize) -> usize {
+        self.base[j]
+    }
+    /// The tangent-point reaction `μ_j` (only where it is active).
+    fn mu(&self, j: usize) -> usize {
+        self.base[j] + 1
+    }
+    /// The angle `θ_j` of the segment after node `j`.
+    fn theta(&self, j: usize) -> usize {
+        self.base[j] + 1 + usize::from(self.vertex[j].is_some())
+    }
+    /// The shear `V_j` of the segment after node `j`.
+    fn shear(&self, j: usize) -> usize {
+        self.theta(j) + 1
+    }
+}
+
+/// Assembles and solves the Newton system at `at` into `step`.
+pub fn newton_step(at: &Linearization<'_>, ws: &mut Workspace, step: &mut Step) -> Result<(), Singular> {
+    assemble(at, ws);
+    ws.lu.factor(PIVOT_TOLERANCE)?;
     ws.lu.solve(&mut ws.rhs);
+    let (mesh, state) = (at.mesh, at.state);
     let (n, ne, r, base) = (mesh.nodes(), mesh.nodes() - 1, &ws.rhs, &ws.base);
     step.theta.clear();
     step.y.clear();
@@ -120,17 +155,9 @@ pub fn newton_step(
 }
 
 /// Fills `ws` with the Newton matrix (the Jacobian of the residual) and the right-hand side
-/// `−R` at `state`, unknowns ordered as in the module documentation.
-#[allow(clippy::too_many_arguments)]
-pub fn assemble(
-    mesh: &Mesh,
-    state: &State,
-    rows: &[NodeRow],
-    angles: &[NodeAngle],
-    gauge: Option<f64>,
-    ground: &GroundAt,
-    ws: &mut Workspace,
-) {
+/// `−R` at `at`, unknowns ordered as in the module documentation.
+pub fn assemble(at: &Linearization<'_>, ws: &mut Workspace) {
+    let (mesh, state) = (at.mesh, at.state);
     let n = mesh.nodes();
     let ne = n - 1;
     ws.base.clear();
@@ -143,102 +170,28 @@ pub fn assemble(
     ws.lu.reset(size, BAND, BAND);
     ws.rhs.clear();
     ws.rhs.resize(size, 0.0);
-    let (lu, r, base) = (&mut ws.lu, &mut ws.rhs, &ws.base);
-    let yi = |j: usize| base[j];
-    let mi = |j: usize| base[j] + 1;
-    let ti = |j: usize| base[j] + 1 + usize::from(state.vertex[j].is_some());
-    let vi = |j: usize| ti(j) + 1;
+    let Workspace { lu, rhs: r, base } = ws;
+    let idx = Layout { base, vertex: &state.vertex };
     // `r` accumulates the residual R; the right-hand side is −R.
     for e in 0..ne {
-        let el = &mesh.elements[e];
-        let (t, v, ya, yb) = (ti(e), vi(e), yi(e), yi(e + 1));
-        let (s, c) = state.theta[e].sin_cos();
-        let shear = state.shear[e];
-        r[t] += shear * el.h * c;
-        lu.add(t, t, -shear * el.h * s);
-        lu.add(t, v, el.h * c);
-        lu.add(v, t, el.h * c);
-        r[v] = -(state.y[e + 1] - state.y[e] - el.h * s);
-        r[ya] += shear;
-        r[yb] -= shear;
-        lu.add(v, ya, 1.0);
-        lu.add(ya, v, 1.0);
-        lu.add(v, yb, -1.0);
-        lu.add(yb, v, -1.0);
+        add_segment(at, &idx, e, lu, r);
     }
     for j in 0..n {
-        let y = yi(j);
-        r[y] += mesh.nodal_weight(j) + mesh.force[j];
-        match angles[j] {
-            NodeAngle::Clamped(tc) => {
-                if j > 0 {
-                    let el = &mesh.elements[j - 1];
-                    let t = ti(j - 1);
-                    let curv = (tc - state.theta[j - 1]) / (0.5 * el.h);
-                    r[t] -= el.stiffness * (curv - el.curvature);
-                    lu.add(t, t, 2.0 * el.stiffness / el.h);
-                }
-                if j < ne {
-                    let el = &mesh.elements[j];
-                    let t = ti(j);
-                    let curv = (state.theta[j] - tc) / (0.5 * el.h);
-                    r[t] += el.stiffness * (curv - el.curvature);
-                    lu.add(t, t, 2.0 * el.stiffness / el.h);
-                }
-            }
-            NodeAngle::Free => {
-                if j > 0 && j < ne {
-                    let nd = &mesh.dual[j];
-                    let (tl, tr) = (ti(j - 1), ti(j));
-                    let moment = nd.stiffness * (state.theta[j] - state.theta[j - 1]) / nd.length - nd.moment;
-                    let k = nd.stiffness / nd.length;
-                    r[tl] -= moment;
-                    r[tr] += moment;
-                    lu.add(tl, tl, k);
-                    lu.add(tl, tr, -k);
-                    lu.add(tr, tl, -k);
-                    lu.add(tr, tr, k);
-                }
-                // Couples act on the node tangent α_j (linear in the two angles).
-                let cpl = mesh.couple[j];
-                if cpl != 0.0 {
-                    if j == 0 {
-                        r[ti(0)] -= cpl;
-                    } else if j == ne {
-                        r[ti(ne - 1)] -= cpl;
-                    } else {
-                        let a = tangent(&mesh.dual[j], [state.theta[j - 1], state.theta[j]]);
-                        r[ti(j - 1)] -= cpl * a.g[0];
-                        r[ti(j)] -= cpl * a.g[1];
-                    }
-                }
-            }
+        r[idx.y(j)] += mesh.nodal_weight(j) + mesh.force[j];
+        match at.angles[j] {
+            NodeAngle::Clamped(tc) => add_clamp(at, &idx, j, tc, lu, r),
+            NodeAngle::Free => add_bending(at, &idx, j, lu, r),
         }
         if let Some(mu) = state.vertex[j] {
-            let nd = &mesh.dual[j];
-            let (tl, tr, m) = (ti(j - 1), ti(j), mi(j));
-            let gap = vertex_gap(nd, [state.theta[j - 1], state.theta[j]], ground.angle[j]);
-            let idx = [tl, tr];
-            for a in 0..2 {
-                r[idx[a]] -= mu * gap.g[a];
-                for b in 0..2 {
-                    lu.add(idx[a], idx[b], -mu * gap.h[a][b]);
-                }
-                lu.add(idx[a], m, -gap.g[a]);
-                lu.add(m, idx[a], -gap.g[a]);
-            }
-            r[y] -= mu;
-            lu.add(y, m, -1.0);
-            lu.add(m, y, -1.0);
-            r[m] = -(state.y[j] - ground.height[j] + gap.v);
+            add_tangent_point(at, &idx, j, mu, lu, r);
         }
     }
     for v in r.iter_mut() {
         *v = -*v;
     }
     for j in 0..n {
-        let y = yi(j);
-        match rows[j] {
+        let y = idx.y(j);
+        match at.rows[j] {
             NodeRow::Free => {}
             NodeRow::Held(target) => {
                 lu.set_identity_row(y);
@@ -251,10 +204,106 @@ pub fn assemble(
             }
         }
     }
-    if let Some(t0) = gauge {
-        lu.set_identity_row(ti(0));
-        r[ti(0)] = t0 - state.theta[0];
+    if let Some(t0) = at.gauge {
+        lu.set_identity_row(idx.theta(0));
+        r[idx.theta(0)] = t0 - state.theta[0];
     }
+}
+
+/// Segment `e`: its shear's work on the angle and the arc-rise constraint tying the heights
+/// of its two nodes to its angle.
+fn add_segment(at: &Linearization<'_>, idx: &Layout<'_>, e: usize, lu: &mut BandLu, r: &mut [f64]) {
+    let (mesh, state) = (at.mesh, at.state);
+    let el = &mesh.elements[e];
+    let (t, v, ya, yb) = (idx.theta(e), idx.shear(e), idx.y(e), idx.y(e + 1));
+    let (s, c) = state.theta[e].sin_cos();
+    let shear = state.shear[e];
+    r[t] += shear * el.h * c;
+    lu.add(t, t, -shear * el.h * s);
+    lu.add(t, v, el.h * c);
+    lu.add(v, t, el.h * c);
+    r[v] = -(state.y[e + 1] - state.y[e] - el.h * s);
+    r[ya] += shear;
+    r[yb] -= shear;
+    lu.add(v, ya, 1.0);
+    lu.add(ya, v, 1.0);
+    lu.add(v, yb, -1.0);
+    lu.add(yb, v, -1.0);
+}
+
+/// A clamp at node `j` holding the tangent at `tc`: the half segments beside it bend
+/// between the clamp and their midpoint angles.
+fn add_clamp(at: &Linearization<'_>, idx: &Layout<'_>, j: usize, tc: f64, lu: &mut BandLu, r: &mut [f64]) {
+    let (mesh, state) = (at.mesh, at.state);
+    let ne = mesh.nodes() - 1;
+    if j > 0 {
+        let el = &mesh.elements[j - 1];
+        let t = idx.theta(j - 1);
+        let curv = (tc - state.theta[j - 1]) / (0.5 * el.h);
+        r[t] -= el.stiffness * (curv - el.curvature);
+        lu.add(t, t, 2.0 * el.stiffness / el.h);
+    }
+    if j < ne {
+        let el = &mesh.elements[j];
+        let t = idx.theta(j);
+        let curv = (state.theta[j] - tc) / (0.5 * el.h);
+        r[t] += el.stiffness * (curv - el.curvature);
+        lu.add(t, t, 2.0 * el.stiffness / el.h);
+    }
+}
+
+/// A free node `j`: the bending moment of its dual cell, and a point couple acting on its
+/// tangent.
+fn add_bending(at: &Linearization<'_>, idx: &Layout<'_>, j: usize, lu: &mut BandLu, r: &mut [f64]) {
+    let (mesh, state) = (at.mesh, at.state);
+    let ne = mesh.nodes() - 1;
+    if j > 0 && j < ne {
+        let nd = &mesh.dual[j];
+        let (tl, tr) = (idx.theta(j - 1), idx.theta(j));
+        let moment = nd.stiffness * (state.theta[j] - state.theta[j - 1]) / nd.length - nd.moment;
+        let k = nd.stiffness / nd.length;
+        r[tl] -= moment;
+        r[tr] += moment;
+        lu.add(tl, tl, k);
+        lu.add(tl, tr, -k);
+        lu.add(tr, tl, -k);
+        lu.add(tr, tr, k);
+    }
+    // Couples act on the node tangent α_j (linear in the two angles).
+    let cpl = mesh.couple[j];
+    if cpl != 0.0 {
+        if j == 0 {
+            r[idx.theta(0)] -= cpl;
+        } else if j == ne {
+            r[idx.theta(ne - 1)] -= cpl;
+        } else {
+            let a = tangent(&mesh.dual[j], [state.theta[j - 1], state.theta[j]]);
+            r[idx.theta(j - 1)] -= cpl * a.g[0];
+            r[idx.theta(j)] -= cpl * a.g[1];
+        }
+    }
+}
+
+/// The active tangent-point contact of node `j` with reaction `mu`: its gap constraint and
+/// the reaction's work on the two angles and the height.
+fn add_tangent_point(at: &Linearization<'_>, idx: &Layout<'_>, j: usize, mu: f64, lu: &mut BandLu, r: &mut [f64]) {
+    let (mesh, state) = (at.mesh, at.state);
+    let nd = &mesh.dual[j];
+    let (tl, tr, m, y) = (idx.theta(j - 1), idx.theta(j), idx.mu(j), idx.y(j));
+    let gap = vertex_gap(nd, [state.theta[j - 1], state.theta[j]], at.ground.angle[j]);
+    let angles = [tl, tr];
+    for a in 0..2 {
+        r[angles[a]] -= mu * gap.g[a];
+        for b in 0..2 {
+            lu.add(angles[a], angles[b], -mu * gap.h[a][b]);
+        }
+        lu.add(angles[a], m, -gap.g[a]);
+        lu.add(m, angles[a], -gap.g[a]);
+    }
+    r[y] -= mu;
+    lu.add(y, m, -1.0);
+    lu.add(m, y, -1.0);
+    r[m] = -(state.y[j] - at.ground.height[j] + gap.v);
 }
 
 /// The upward reaction a node's force balance requires (N): what a held node's support or

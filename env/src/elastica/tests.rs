@@ -152,7 +152,7 @@ fn flat_start_with_penalty_phases_reaches_the_same_shapes() {
 #[test]
 fn newton_matrix_is_the_jacobian_of_the_residual() {
     use super::shape::NodeStatus;
-    use super::system::{assemble, GroundAt, NodeAngle, NodeRow, State, Workspace};
+    use super::system::{assemble, GroundAt, Linearization, NodeAngle, NodeRow, State, Workspace};
     use super::{mesh::Mesh, solve_elastica, ElasticaOptions};
     let robot = crate::robot::Robot::default_robot();
     // Flat zones, tangent points at a curvature jump, and point loads and couples.
@@ -182,7 +182,8 @@ fn newton_matrix_is_the_jacobian_of_the_residual() {
         *mu += 0.02;
     }
     let mut ws = Workspace::default();
-    assemble(&mesh, &state, &rows, &angles, None, &ground, &mut ws);
+    let at = Linearization { mesh: &mesh, state: &state, rows: &rows, angles: &angles, gauge: None, ground: &ground };
+    assemble(&at, &mut ws);
     let (jac, base, rhs0) = (ws.lu.clone(), ws.base.clone(), ws.rhs.clone());
     let size = rhs0.len();
     let bump = |st: &mut State, k: usize, d: f64| {
@@ -200,11 +201,11 @@ fn newton_matrix_is_the_jacobian_of_the_residual() {
     for k in 0..size {
         let mut sp = state.clone();
         bump(&mut sp, k, eps);
-        assemble(&mesh, &sp, &rows, &angles, None, &ground, &mut ws);
+        assemble(&Linearization { state: &sp, ..at }, &mut ws);
         let mut sm = state.clone();
         bump(&mut sm, k, -eps);
         let rp = ws.rhs.clone();
-        assemble(&mesh, &sm, &rows, &angles, None, &ground, &mut ws);
+        assemble(&Linearization { state: &sm, ..at }, &mut ws);
         for i in 0..size {
             // rhs = −R, so ∂R_i/∂z_k = −(rhs⁺ − rhs⁻)/2ε.
             let fd = -(rp[i] - ws.rhs[i]) / (2.0 * eps);

@@ -61,9 +61,9 @@ impl ShapeSolver {
             let mut structure = std::mem::take(&mut self.start);
             structure_of_into(&self.nodes, &mut structure);
             if self.options.trace {
-                eprintln!("adhesion {:.3e} J/m from {:?}", self.peel.energy(), structure.features);
+                tracing::debug!(energy_j_per_m = self.peel.energy(), features = ?structure.features, "adhesion step");
             }
-            let result = self.search(problem, tol, &mut structure, stats, self.options.max_structure_changes);
+            let result = self.search(problem, tol, &mut structure, stats, super::SearchMode::Cold);
             self.start = structure;
             if result.is_err() {
                 self.peel = peel;

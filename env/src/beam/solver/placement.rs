@@ -15,6 +15,34 @@ use crate::error::{Error, Result};
 /// Step halvings tried when a Newton step does not reduce the residual.
 const BACKTRACKS: usize = 5;
 
+/// The progress of one placement, carried from Newton iteration to iteration.
+struct Placement {
+    /// Zones Newton squeezes to nothing become points on the way.
+    contract: bool,
+    /// The structure of the last iteration that reduced the residual.
+    previous: Structure,
+    /// Its largest scaled residual.
+    previous_residual: f64,
+    /// Scale of the steps (a trust region): halved at each backtrack, doubled back on progress.
+    scale: f64,
+    /// Backtracks since the last progress.
+    backtracks: usize,
+    /// The largest shift Newton predicted last (m).
+    last_shift: f64,
+    /// Whether the last step squeezed a zone to its shortest length.
+    squeezed_before: bool,
+}
+
+impl Placement {
+    /// The end of a placement that stalls: if every predicted shift is below the feature
+    /// height, the contacts are where the shape can tell (a stalled micro-structure, far
+    /// below any effect), and the placement counts as done.
+    fn stalled(&self, tol: &Tolerances, stats: &mut SolveStats) -> bool {
+        stats.residual_shift = self.last_shift;
+        self.last_shift <= tol.feature_height
+    }
+}
+
 impl ShapeSolver {
     /// Newton placement of the features of `structure`; leaves the last state solved.
     /// Returns true when the residuals are within tolerance. With `contract`, zones Newton
@@ -27,96 +55,137 @@ impl ShapeSolver {
         stats: &mut SolveStats,
         contract: bool,
     ) -> Result<bool> {
-        let max_step = self.options.structure_element;
-        let mut previous = structure.clone();
-        let mut previous_residual = f64::INFINITY;
-        let mut scale: f64 = 1.0;
-        let mut backtracks = 0;
-        // If Newton stalls with every predicted shift below the feature height, the contacts
-        // are where the shape can tell (a stalled micro-structure, far below any effect).
-        let mut last_shift = f64::INFINITY;
-        let mut squeezed_before = false;
-        let stalled = |last_shift: f64, stats: &mut SolveStats| {
-            stats.residual_shift = last_shift;
-            Ok(last_shift <= tol.feature_height)
+        let mut run = Placement {
+            contract,
+            previous: structure.clone(),
+            previous_residual: f64::INFINITY,
+            scale: 1.0,
+            backtracks: 0,
+            last_shift: f64::INFINITY,
+            squeezed_before: false,
         };
         for _ in 0..self.options.max_newton_iterations {
-            stats.refinements += 1;
-            build_mesh(problem, &self.base, structure, tol, &mut self.nodes, &mut self.mesh_scratch, &mut self.map);
-            if self.system.solve(problem, &self.nodes, ContactModel::Clamped).is_err() {
-                return Err(Error::NonConvergence("the contact structure leaves the beam unsupported".into()));
-            }
-            let r = self.newton.evaluate(structure, &self.map, &self.nodes, &self.system, tol, &self.jumps, self.peel);
-            if self.options.trace {
-                let us: Vec<String> = self
-                    .newton
-                    .unknowns
-                    .iter()
-                    .map(|u| format!("{}{:?}@{:.4}:{:.1e}", u.feature, u.which, self.nodes[u.node].s * 100.0, u.scaled))
-                    .collect();
-                eprintln!("    newton: residual {r:.3e} (scale {scale}) {}", us.join(" "));
-            }
-            if r <= 1.0 {
-                stats.residual_shift = 0.0;
-                return Ok(true);
-            }
-            if r > previous_residual && backtracks < BACKTRACKS {
-                // No progress: go back and take half the step.
-                backtracks += 1;
-                scale *= 0.5;
-                *structure = previous.clone();
-                build_mesh(problem, &self.base, structure, tol, &mut self.nodes, &mut self.mesh_scratch, &mut self.map);
-                if self.system.solve(problem, &self.nodes, ContactModel::Clamped).is_err() {
-                    return Ok(false);
-                }
-                self.newton.evaluate(structure, &self.map, &self.nodes, &self.system, tol, &self.jumps, self.peel);
-            } else if r > previous_residual {
-                return stalled(last_shift, stats);
-            } else {
-                // Progress: widen the trust region again, gradually.
-                previous_residual = r;
-                previous.clone_from(structure);
-                scale = (2.0 * scale).min(1.0);
-                backtracks = 0;
-            }
-            let mut shifts = std::mem::take(&mut self.shifts);
-            self.newton.shifts(&self.system, &mut shifts);
-            // Placed as well as the mesh allows: every remaining shift is below the position
-            // tolerance, or keeps a feature within reach of the breakpoint it sits on.
-            let placed = self.newton.unknowns.iter().zip(&shifts).all(|(u, d)| {
-                let at_breakpoint = self.nodes[u.node].origin == NodeOrigin::Breakpoint;
-                d.abs() <= tol.position || (at_breakpoint && d.abs() < tol.min_gap)
-            });
-            if placed {
-                self.shifts = shifts;
-                stats.residual_shift = 0.0;
-                return Ok(true);
-            }
-            last_shift = shifts.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-            let biggest = shifts.iter().fold(0.0f64, |m, d| m.max(d.abs()));
-            let damp = scale * if biggest > max_step { max_step / biggest } else { 1.0 };
-            let count = structure.features.len();
-            let moved = self.move_features(problem, tol, structure, &shifts, damp);
-            self.shifts = shifts;
-            if !moved {
-                return stalled(last_shift, stats);
-            }
-            // A zone Newton has squeezed to its shortest length twice running wants to vanish:
-            // it becomes a point (a tip at a beam end), as the structure search would make it
-            // after a stalled placement, without the futile backtracking in between.
-            let squeezed_now = !self.squeezed.is_empty();
-            if contract && squeezed_now && squeezed_before {
-                self.contract_squeezed(problem.length, tol, structure);
-            }
-            squeezed_before = squeezed_now && !squeezed_before;
-            if structure.features.len() != count {
-                // Features merged: a new structure, whose residual is not comparable.
-                previous_residual = f64::INFINITY;
-                previous.clone_from(structure);
-                scale = 1.0;
+            if let Some(done) = self.newton_iteration(problem, tol, structure, stats, &mut run)? {
+                return Ok(done);
             }
         }
-        stalled(last_shift, stats)
+        Ok(run.stalled(tol, stats))
+    }
+
+    /// One Newton iteration of a placement: solve, evaluate, backtrack or step. `Some` when
+    /// the placement ends (with its outcome).
+    fn newton_iteration(
+        &mut self,
+        problem: &ShapeProblem,
+        tol: &Tolerances,
+        structure: &mut Structure,
+        stats: &mut SolveStats,
+        run: &mut Placement,
+    ) -> Result<Option<bool>> {
+        stats.refinements += 1;
+        if !self.solve_structure(problem, tol, structure) {
+            return Err(Error::NonConvergence("the contact structure leaves the beam unsupported".into()));
+        }
+        let r = self.evaluate(structure, tol);
+        if self.options.trace {
+            self.trace_newton(r, run.scale);
+        }
+        if r <= 1.0 {
+            stats.residual_shift = 0.0;
+            return Ok(Some(true));
+        }
+        if r > run.previous_residual && run.backtracks < BACKTRACKS {
+            // No progress: go back and take half the step.
+            run.backtracks += 1;
+            run.scale *= 0.5;
+            *structure = run.previous.clone();
+            if !self.solve_structure(problem, tol, structure) {
+                return Ok(Some(false));
+            }
+            self.evaluate(structure, tol);
+        } else if r > run.previous_residual {
+            return Ok(Some(run.stalled(tol, stats)));
+        } else {
+            // Progress: widen the trust region again, gradually.
+            run.previous_residual = r;
+            run.previous.clone_from(structure);
+            run.scale = (2.0 * run.scale).min(1.0);
+            run.backtracks = 0;
+        }
+        Ok(self.newton_step(problem, tol, structure, stats, run))
+    }
+
+    /// Meshes and solves `structure` with its contacts clamped; false if it leaves the beam
+    /// unsupported.
+    fn solve_structure(&mut self, problem: &ShapeProblem, tol: &Tolerances, structure: &mut Structure) -> bool {
+        build_mesh(problem, &self.base, structure, tol, &mut self.nodes, &mut self.mesh_scratch, &mut self.map);
+        self.system.solve(problem, &self.nodes, ContactModel::Clamped).is_ok()
+    }
+
+    /// The last evaluation's unknowns and residual as a debug event.
+    fn trace_newton(&self, residual: f64, scale: f64) {
+        let us: Vec<String> = self
+            .newton
+            .unknowns
+            .iter()
+            .map(|u| format!("{}{:?}@{:.4}:{:.1e}", u.feature, u.which, self.nodes[u.node].s * 100.0, u.scaled))
+            .collect();
+        tracing::debug!(residual, scale, unknowns = %us.join(" "), "newton");
+    }
+
+    /// Moves the features by the damped Newton shifts of the last evaluation. `Some` when
+    /// the placement ends: placed as well as the mesh allows, or stalled.
+    fn newton_step(
+        &mut self,
+        problem: &ShapeProblem,
+        tol: &Tolerances,
+        structure: &mut Structure,
+        stats: &mut SolveStats,
+        run: &mut Placement,
+    ) -> Option<bool> {
+        let max_step = self.options.structure_element;
+        let mut shifts = std::mem::take(&mut self.shifts);
+        self.newton.shifts(&self.system, &mut shifts);
+        // Placed as well as the mesh allows: every remaining shift is below the position
+        // tolerance, or keeps a feature within reach of the breakpoint it sits on.
+        let placed = self.newton.unknowns.iter().zip(&shifts).all(|(u, d)| {
+            let at_breakpoint = self.nodes[u.node].origin == NodeOrigin::Breakpoint;
+            d.abs() <= tol.position || (at_breakpoint && d.abs() < tol.min_gap)
+        });
+        if placed {
+            self.shifts = shifts;
+            stats.residual_shift = 0.0;
+            return Some(true);
+        }
+        run.last_shift = shifts.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        let biggest = shifts.iter().fold(0.0f64, |m, d| m.max(d.abs()));
+        let damp = run.scale * if biggest > max_step { max_step / biggest } else { 1.0 };
+        let count = structure.features.len();
+        let moved = self.move_features(problem, tol, structure, &shifts, damp);
+        self.shifts = shifts;
+        if !moved {
+            return Some(run.stalled(tol, stats));
+        }
+        // A zone Newton has squeezed to its shortest length twice running wants to vanish:
+        // it becomes a point (a tip at a beam end), as the structure search would make it
+        // after a stalled placement, without the futile backtracking in between.
+        let squeezed_now = !self.squeezed.is_empty();
+        if run.contract && squeezed_now && run.squeezed_before {
+            self.contract_squeezed(problem.length, tol, structure);
+        }
+        run.squeezed_before = squeezed_now && !run.squeezed_before;
+        if structure.features.len() != count {
+            // Features merged: a new structure, whose residual is not comparable.
+            run.previous_residual = f64::INFINITY;
+            run.previous.clone_from(structure);
+            run.scale = 1.0;
+        }
+        None
+    }
+
+    /// Newton's residuals of `structure`, placed and solved (see [`crate::beam::newton`]).
+    fn evaluate(&mut self, structure: &Structure, tol: &Tolerances) -> f64 {
+        self.newton.evaluate(&placed!(self, structure, tol))
     }
 
     /// Applies damped Newton shifts to the feature positions, keeping features in order and
@@ -209,11 +278,11 @@ impl ShapeSolver {
                 0.5 * (start + end)
             };
             if self.options.trace {
-                eprintln!(
-                    "    squeezed zone {:.4}-{:.4} cm becomes a point at {:.4}",
-                    start * 100.0,
-                    end * 100.0,
-                    s * 100.0
+                tracing::debug!(
+                    start_cm = start * 100.0,
+                    end_cm = end * 100.0,
+                    point_cm = s * 100.0,
+                    "squeezed zone becomes a point"
                 );
             }
             *f = Feature::Point { s, side: crate::beam::mesh::Side::Ground };

@@ -3,6 +3,12 @@
 //! springs, and the small-slope start.
 
 use super::{Node, Solve};
+
+/// A warm contact's ends land on mesh nodes within this fraction of the rod length of them.
+const SEED_MATCH: f64 = 1e-9;
+/// A warm shape's reaction belongs to its contact when their arc lengths agree to this (m):
+/// they are the same number, written by the same solve.
+const SAME_PLACE: f64 = 1e-12;
 use crate::beam::{ShapeProblem, ShapeSolver, Side, SolverOptions};
 use crate::elastica::shape::{ElasticaShape, NodeStatus};
 use crate::elastica::system::State;
@@ -64,7 +70,7 @@ impl Solve<'_> {
             }
         } else {
             let force_at =
-                |s: f64| w.reactions.iter().filter(|r| r.ground && (r.s - s).abs() < 1e-12).map(|r| r.force).sum();
+                |s: f64| w.reactions.iter().filter(|r| r.ground && (r.s - s).abs() < SAME_PLACE).map(|r| r.force).sum();
             let seeds: Vec<(f64, f64, f64)> = w.contacts.iter().map(|&(a, b)| (a, b, force_at(a))).collect();
             self.seed_contacts(&seeds);
         }
@@ -100,7 +106,7 @@ impl Solve<'_> {
     pub(super) fn seed_contacts(&mut self, contacts: &[(f64, f64, f64)]) {
         let m = self.mesh;
         let n = m.nodes();
-        let tol = 1e-9 * m.s[n - 1];
+        let tol = SEED_MATCH * m.s[n - 1];
         for &(start, end, force) in contacts {
             let first = m.s.partition_point(|&s| s < start - tol);
             let last = m.s.partition_point(|&s| s <= end + tol);
