@@ -12,6 +12,10 @@ writes it as ``evaluation.md``, ``evaluation.csv`` and ``evaluation.json``.
 Run as a script to compare the scripted baselines::
 
     python baselines/evaluate.py --episodes 20 --seed 1000 --course procedural --substeps 4
+
+The script's episodes end at the registered time limit (1000 RoofCrawl steps), except on
+courses listed in ``COURSE_STEP_LIMITS`` that take longer to finish (``--max-episode-steps``
+overrides both).
 """
 
 from __future__ import annotations
@@ -42,6 +46,11 @@ COLUMNS = [
     ("mean_displacement_cm", "disp./step (cm)", "{:.4f}"),
     ("mean_length", "mean length", "{:.1f}"),
 ]
+#: Time limits (steps) of the named courses that cannot be finished in the registered 1000:
+#: the paper's step roof is 1.6 m long and the arches that fit under its 0.9 cm part stride
+#: about 0.05-0.09 cm, so roof_profile finishes it in 2 174 cycles and roof_aware in 2 833.
+COURSE_STEP_LIMITS = {"paper_step": 3000}
+
 #: Shown when some row has it (TargetShape): the mean squared height error at the episode's end.
 SHAPE_COLUMN = ("final_shape_error_cm2", "final error (cm²)", "{:.4f}")
 
@@ -226,20 +235,32 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--seed", type=int, default=1000, help="episode k is reset with seed + k (default 1000)")
     p.add_argument("--course", type=course_value, default="procedural", help="procedural, open, paper_step, a roof file or JSON settings")
     p.add_argument("--substeps", type=int, default=4, help="sub-steps per gait phase (default 4)")
+    p.add_argument(
+        "--max-episode-steps",
+        type=int,
+        default=None,
+        help=f"time limit of an episode (default: {COURSE_STEP_LIMITS} on those courses, else the registered 1000)",
+    )
     p.add_argument("--out", default=None, help="directory for evaluation.{md,csv,json} (default: print only)")
     a = p.parse_args(argv)
     if a.episodes < 1:
         p.error(f"--episodes must be at least 1, got {a.episodes}")
     if not 1 <= a.substeps <= 64:
         p.error(f"--substeps must be in 1..64, got {a.substeps}")
+    if a.max_episode_steps is not None and a.max_episode_steps < 1:
+        p.error(f"--max-episode-steps must be at least 1, got {a.max_episode_steps}")
     env_id = "inchworm/RoofCrawl-v0"
     options = {"course": a.course, "substeps": a.substeps}
+    limit = a.max_episode_steps or (COURSE_STEP_LIMITS.get(a.course) if isinstance(a.course, str) else None)
+    if limit is not None:
+        options["max_episode_steps"] = limit
     try:
-        labels = gym.make(env_id, **options).unwrapped.observation_labels
+        layout = gym.make(env_id, **options).unwrapped.observation_layout
     except ValueError as e:
         p.error(str(e))
-    rows = compare(scripted_policies(labels, seed=a.seed), env_id, a.episodes, a.seed, **options)
-    title = f"RoofCrawl, course={a.course}, substeps={a.substeps}, {a.episodes} episodes from seed {a.seed}"
+    rows = compare(scripted_policies(layout, seed=a.seed), env_id, a.episodes, a.seed, **options)
+    steps = options.get("max_episode_steps", gym.spec(env_id).max_episode_steps)
+    title = f"RoofCrawl, course={a.course}, substeps={a.substeps}, {a.episodes} episodes from seed {a.seed}, at most {steps} steps"
     meta = {"env_id": env_id, "options": options, "episodes": a.episodes, "seed": a.seed}
     if a.out:
         write_table(rows, a.out, title, meta)

@@ -23,7 +23,6 @@ Policies:
 
 from __future__ import annotations
 
-import re
 from typing import Any, Optional, Sequence
 
 import numpy as np
@@ -31,13 +30,35 @@ import numpy as np
 import inchworm
 
 #: The action of the maximum forward gait: V1, V2, V4, V5 at the highest and V3 at the
-#: lowest command voltage (+500 V and -1500 V for the default robot).
-MAX_GAIT_ACTION = np.array([1.0, 1.0, -1.0, 1.0, 1.0], dtype=np.float32)
+#: lowest command voltage (+500 V and -1500 V for the default robot): the core's tallest arch
+#: in action units.
+MAX_GAIT_ACTION = np.array(inchworm.tallest_arch_voltages_of(5, (-1.0, 1.0)), dtype=np.float32)
 
-#: What the observation reads where no roof is overhead (cm).
-NO_ROOF_CM = 3.0
+#: The observation layout's field of the roof's safety line.
+SAFETY_FIELD = "safety_line_cm"
 
-_SAFETY_LABEL = re.compile(r"^safety_line_cm\[(\d+)\]$")
+
+def layout_field(layout: Sequence[dict], name: str) -> dict:
+    """The field ``name`` of an observation layout (``env.observation_layout``)."""
+    for field in layout:
+        if field["name"] == name:
+            return field
+    names = ", ".join(f["name"] for f in layout)
+    raise ValueError(f"the observation has no field {name!r} (it has {names})")
+
+
+def layout_columns(layout: Sequence[dict], name: str) -> np.ndarray:
+    """The observation columns of field ``name``."""
+    f = layout_field(layout, name)
+    return np.arange(f["start"], f["start"] + f["len"])
+
+
+def layout_of(env: Any) -> list[dict]:
+    """The observation layout of a gymnasium env or vector env, or an SB3 ``inchworm.sb3.VecEnv``."""
+    layout = getattr(env, "observation_layout", None)
+    if layout is None:
+        layout = getattr(env.unwrapped, "observation_layout")
+    return layout
 
 
 class ScriptedPolicy:
@@ -91,13 +112,14 @@ def gait_cycle_voltages(scale: np.ndarray, vmax: np.ndarray, ramp_points: int = 
     points (ends included). The ramp between the two arched states arches slightly higher
     than either end. Returns ``(len(scale), 5 * ramp_points, 5)`` voltages (V).
     """
-    on = np.array([[0, 0, 0, 0, 0], [1, 0, 0, 0, 0], [1, 1, 1, 1, 0], [0, 1, 1, 1, 1], [0, 0, 0, 0, 1], [0, 0, 0, 0, 0]], dtype=np.float64)
+    states = inchworm.forward_gait_states([1.0] * 5)
+    on = np.array(states + states[:1], dtype=np.float64)  # which actuators each state drives
     t = np.linspace(0.0, 1.0, ramp_points)[:, None]
     pattern = np.concatenate([(1.0 - t) * a + t * b for a, b in zip(on[:-1], on[1:])])
     return np.asarray(scale, dtype=np.float64)[:, None, None] * vmax[None, None, :] * pattern[None, :, :]
 
 
-def gap_floor(line: np.ndarray, no_roof_cm: float = NO_ROOF_CM) -> np.ndarray:
+def gap_floor(line: np.ndarray, no_roof_cm: float) -> np.ndarray:
     """A lower estimate of the safety line between each two neighbouring samples.
 
     ``line`` is ``(n, K)`` safety-line samples (cm); returns ``(n, K-1)``: the lower of the two
@@ -141,38 +163,39 @@ class RoofAwareGait(ScriptedPolicy):
     and stops). The whole body is checked, not just where the arch is, which is conservative:
     the arch could go higher where only the low ends of the strip are under a low roof.
 
-    ``labels`` are the environment's ``observation_labels``; ``lookahead`` (robot lengths) must
-    be the environment's (its default 0.5) to place the samples; ``robot`` is its robot file.
+    ``layout`` is the environment's ``observation_layout`` (the safety-line samples' columns,
+    their x and the no-roof clip come from it); ``robot`` is its robot file.
     ``cycle_voltages`` (every gait state at every grid scale, ``(grid, 25, 5)`` V) is kept for
     :class:`RoofProfileGait`.
     """
 
     def __init__(
         self,
-        labels: Sequence[str],
+        layout: Sequence[dict],
         robot: Optional[str] = None,
         *,
-        lookahead: float = 0.5,
         ahead_cm: float = 3.0,
         extra_margin_cm: float = 0.05,
         grid: int = 101,
     ) -> None:
-        idx = [(i, int(m.group(1))) for i, lab in enumerate(labels) if (m := _SAFETY_LABEL.match(lab))]
-        if len(idx) < 2:
-            raise ValueError(f"{type(self).__name__} needs a RoofCrawl observation (safety_line_cm[k] labels)")
+        try:
+            safety = layout_field(layout, SAFETY_FIELD)
+        except ValueError as e:
+            raise ValueError(f"{type(self).__name__} needs a RoofCrawl observation: {e}") from None
         if grid < 2:
             raise ValueError(f"grid must be at least 2, got {grid}")
         model = inchworm.Model(robot)
         lo, hi = model.voltage_limits
         #: The maximum arch (V): +1 -> highest, -1 -> lowest command voltage.
-        self.vmax = np.where(MAX_GAIT_ACTION > 0, hi, lo).astype(np.float64)
+        self.vmax = np.array(inchworm.tallest_arch_voltages_of(model.actuator_count, (lo, hi)), dtype=np.float64)
         self.length_cm = 100.0 * model.length_m
         self.thickness_cm = 100.0 * model.thickness_m
         self.extra_margin_cm = float(extra_margin_cm)
-        span_cm = self.length_cm * (1.0 + lookahead)
+        #: What the observation reads where no roof is overhead (cm).
+        self.no_roof_cm = float(safety["high"])
         #: Observation columns of the safety-line samples, and the samples' x (cm from the back end).
-        self.sample_columns = np.array([i for i, _ in idx])
-        self.sample_x_cm = np.array([k for _, k in idx], dtype=np.float64) * span_cm / (len(idx) - 1)
+        self.sample_columns = layout_columns(layout, SAFETY_FIELD)
+        self.sample_x_cm = 100.0 * np.asarray(safety["positions"]["floor_x"], dtype=np.float64)
         #: The gaps between samples that start over the body or less than ``ahead_cm`` ahead.
         self.gaps = self.sample_x_cm[:-1] <= self.length_cm + ahead_cm
         self.model = model
@@ -190,14 +213,13 @@ class RoofAwareGait(ScriptedPolicy):
     def act(self, obs: np.ndarray) -> np.ndarray:
         """``scale * (1, 1, -1, 1, 1)`` with the scale fitted to each observation's roof."""
         line = obs[:, self.sample_columns].astype(np.float64)
-        lowest = gap_floor(line)[:, self.gaps].min(axis=1)
+        lowest = gap_floor(line, self.no_roof_cm)[:, self.gaps].min(axis=1)
         return self.scale_for(lowest)[:, None] * MAX_GAIT_ACTION[None, :]
 
     @classmethod
     def for_env(cls, env: Any, **kwargs: Any) -> "RoofAwareGait":
         """A policy for ``env`` (a gymnasium env or vector env, or an SB3 ``inchworm.sb3.VecEnv``)."""
-        labels = getattr(env, "observation_labels", None) or getattr(env.unwrapped, "observation_labels")
-        return cls(labels, **kwargs)
+        return cls(layout_of(env), **kwargs)
 
 
 class RoofProfileGait(RoofAwareGait):
@@ -225,7 +247,7 @@ class RoofProfileGait(RoofAwareGait):
 
     def __init__(
         self,
-        labels: Sequence[str],
+        layout: Sequence[dict],
         robot: Optional[str] = None,
         *,
         slack_cm: float = 1.0,
@@ -234,8 +256,8 @@ class RoofProfileGait(RoofAwareGait):
         profile_samples: int = 201,
         **kwargs: Any,
     ) -> None:
-        super().__init__(labels, robot, **kwargs)
-        lab = list(labels)
+        super().__init__(layout, robot, **kwargs)
+        names = {f["name"] for f in layout}
         grid = len(self.scales)
         heights = 100.0 * self.model.profiles(_flat(self.cycle_voltages), samples=profile_samples)
         envelope = heights.reshape(grid, -1, profile_samples).max(axis=1) + self.thickness_cm
@@ -248,11 +270,11 @@ class RoofProfileGait(RoofAwareGait):
         self.top_at_cm = np.where(near[None, :, :], envelope[:, None, :], -np.inf).max(axis=2)
         spacing = self.sample_x_cm[1] - self.sample_x_cm[0]
         self._gap_of_x = np.clip((self.x_cm / spacing).astype(int), 0, len(self.sample_x_cm) - 2)
-        self.memory = bool(memory) and all(k in lab for k in ("last_displacement_cm", "progress"))
+        self.memory = bool(memory) and {"last_displacement_cm", "progress", "previous_action"} <= names
         if self.memory:
-            self._disp_col = lab.index("last_displacement_cm")
-            self._progress_col = lab.index("progress")
-            self._prev_cols = [i for i, name in enumerate(lab) if name.startswith("previous_action")]
+            self._disp_col = layout_field(layout, "last_displacement_cm")["start"]
+            self._progress_col = layout_field(layout, "progress")["start"]
+            self._prev_cols = layout_columns(layout, "previous_action")
         self._maps: list[dict[int, float]] = []
         self._pos_cm = np.zeros(0)
 
@@ -284,7 +306,7 @@ class RoofProfileGait(RoofAwareGait):
         for i in range(n):
             seen = self._maps[i]
             for c, h in zip(np.rint((self._pos_cm[i] + self.sample_x_cm) / self.dx_cm).astype(int), line[i]):
-                if h < NO_ROOF_CM and h < seen.get(c, np.inf):
+                if h < self.no_roof_cm and h < seen.get(c, np.inf):
                     seen[c] = float(h)
             cells = np.rint((self._pos_cm[i] + self.x_cm) / self.dx_cm).astype(int)
             for k, c in enumerate(cells):
@@ -294,7 +316,7 @@ class RoofProfileGait(RoofAwareGait):
     def act(self, obs: np.ndarray) -> np.ndarray:
         """``scale * (1, 1, -1, 1, 1)`` with the largest scale whose profile fits the roof."""
         line = obs[:, self.sample_columns].astype(np.float64)
-        roof = gap_floor(line)[:, self._gap_of_x]
+        roof = gap_floor(line, self.no_roof_cm)[:, self._gap_of_x]
         if self.memory:
             roof = np.minimum(roof, self._remembered(obs))
         fits = (self.top_at_cm[None, :, :] <= roof[:, None, :] - self.extra_margin_cm).all(axis=2)
@@ -303,12 +325,12 @@ class RoofProfileGait(RoofAwareGait):
         return scale[:, None] * MAX_GAIT_ACTION[None, :]
 
 
-def scripted_policies(labels: Sequence[str], seed: int = 0, robot: Optional[str] = None) -> dict[str, ScriptedPolicy]:
+def scripted_policies(layout: Sequence[dict], seed: int = 0, robot: Optional[str] = None) -> dict[str, ScriptedPolicy]:
     """The scripted RoofCrawl baselines by name: ``max_gait``, ``roof_aware``,
-    ``roof_profile`` and ``random`` (seeded with ``seed``)."""
+    ``roof_profile`` and ``random`` (seeded with ``seed``), for an observation ``layout``."""
     return {
         "max_gait": MaxGait(),
-        "roof_aware": RoofAwareGait(labels, robot),
-        "roof_profile": RoofProfileGait(labels, robot),
+        "roof_aware": RoofAwareGait(layout, robot),
+        "roof_profile": RoofProfileGait(layout, robot),
         "random": RandomPolicy(seed),
     }

@@ -54,6 +54,7 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--substeps", type=positive_int, default=None, help="sub-steps per phase, crawling tasks only (default 4)")
     p.add_argument("--action-mode", choices=("voltage", "gait_fraction"), default=None, help="RoofCrawl only: what the learner's actions mean (default voltage; gait_fraction: each entry scales the tallest forward arch, an easier start). The scripted baselines always act in volts")
     p.add_argument("--course", type=course_value, default=None, help="procedural, open, paper_step, a roof file or JSON generator settings (crawling tasks; default: the task's)")
+    p.add_argument("--effects", nargs="+", default=None, help="crawling tasks: physical effects acting in the simulator, 'name:param=value' or 'name:param=lo..hi' (drawn per episode: domain randomisation)")
     p.add_argument("--eval-episodes", type=positive_int, default=20, help="evaluation episodes per policy (default 20)")
     p.add_argument("--eval-seed", type=int, default=1_000_000, help="evaluation episode k resets with eval-seed + k (default 1000000)")
     p.add_argument("--out", default=None, help="output directory (default runs/<task>_<algo>_<timesteps>_s<seed>)")
@@ -64,8 +65,8 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--gradient-steps", type=int, default=1, help="SAC gradient steps per vector step, -1: one per transition (default 1)")
     p.add_argument("--num-threads", type=positive_int, default=None, help="simulator threads (default: one per core)")
     a = p.parse_args(argv)
-    if a.task not in CRAWL_TASKS and (a.substeps is not None or a.course is not None):
-        p.error(f"--substeps and --course apply to {' and '.join(CRAWL_TASKS)} only, not {a.task}")
+    if a.task not in CRAWL_TASKS and (a.substeps is not None or a.course is not None or a.effects):
+        p.error(f"--substeps, --course and --effects apply to {' and '.join(CRAWL_TASKS)} only, not {a.task}")
     if not 0.0 < a.learning_rate < 1.0:
         p.error(f"--learning-rate must be in (0, 1), got {a.learning_rate}")
     if a.gradient_steps == 0 or a.gradient_steps < -1:
@@ -88,6 +89,8 @@ def task_options(a: argparse.Namespace) -> dict:
         opts["substeps"] = a.substeps
     if a.course is not None:
         opts["course"] = a.course
+    if a.effects:
+        opts["effects"] = a.effects
     return opts
 
 
@@ -133,25 +136,46 @@ def make_model(a: argparse.Namespace, venv: Any) -> Any:
     return SAC("MlpPolicy", venv, buffer_size=max(10_000, a.timesteps), learning_starts=min(1_000, a.timesteps // 4), train_freq=1, gradient_steps=a.gradient_steps, **common)
 
 
-def plot_curve(episodes: Sequence[tuple[int, float, int]], path: str, title: str, references: Optional[dict] = None) -> None:
-    """Episode return vs timesteps (points and a moving average), with dashed lines at the
-    evaluation mean returns of ``references`` ({name: mean return})."""
+def planned_steps(a: argparse.Namespace) -> int:
+    """The steps SB3 trains for ``--timesteps``: PPO collects whole rollouts of
+    ``n_steps × num_envs`` steps, SAC steps all environments at once."""
+    chunk = a.n_steps * a.num_envs if a.algo == "ppo" else a.num_envs
+    return -(-a.timesteps // chunk) * chunk
+
+
+def plot_curve(
+    episodes: Sequence[tuple[int, float, int]],
+    path: str,
+    title: str,
+    references: Optional[dict] = None,
+    learner: Optional[str] = None,
+) -> Any:
+    """Episode return vs timesteps (points and a moving average), with lines at the
+    evaluation mean returns of ``references`` ({name: mean return}). The learner's own
+    evaluation (the entry named ``learner``) is drawn solid in the learner's colour and on top,
+    the others dashed in other colours beneath, so the learner stays visible where they meet.
+    Returns the (saved and closed) figure."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
 
+    learner_color = "tab:blue"
     fig, ax = plt.subplots(figsize=(7, 4), dpi=110)
+    others = [(n, v) for n, v in (references or {}).items() if n != learner]
+    for (name, value), color in zip(others, ("tab:red", "tab:green", "tab:purple", "tab:orange", "tab:gray", "tab:brown")):
+        ax.axhline(value, ls="--", lw=1.2, color=color, zorder=1, label=f"{name} (eval mean {value:.3g})")
     if episodes:
         t = np.array([e[0] for e in episodes], dtype=float)
         r = np.array([e[1] for e in episodes], dtype=float)
-        ax.scatter(t, r, s=4, alpha=0.25, color="tab:blue", label="training episodes")
+        ax.scatter(t, r, s=4, alpha=0.25, color=learner_color, zorder=2, label="training episodes")
         w = max(1, min(50, len(r) // 10))
         smooth = np.convolve(r, np.ones(w) / w, mode="valid")
-        ax.plot(t[w - 1 :], smooth, color="tab:blue", lw=2, label=f"moving mean ({w} episodes)")
-    for (name, value), color in zip((references or {}).items(), ("tab:red", "tab:green", "tab:purple", "tab:orange", "tab:gray")):
-        ax.axhline(value, ls="--", lw=1, color=color, label=f"{name} (eval mean)")
+        ax.plot(t[w - 1 :], smooth, color=learner_color, lw=2, zorder=3, label=f"moving mean ({w} episodes)")
+    if learner is not None and learner in (references or {}):
+        value = references[learner]
+        ax.axhline(value, ls="-", lw=1.8, color="navy", zorder=4, label=f"{learner} (eval mean {value:.3g})")
     ax.set_xlabel("timesteps")
     ax.set_ylabel("episode return")
     ax.set_title(title, fontsize=10)
@@ -160,6 +184,7 @@ def plot_curve(episodes: Sequence[tuple[int, float, int]], path: str, title: str
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+    return fig
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
@@ -185,8 +210,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     os.makedirs(a.out, exist_ok=True)
     venv = VecNormalize(VecMonitor(base), gamma=a.gamma)
     model = make_model(a, venv)
-    log = EpisodeLog(a.timesteps)
-    print(f"training {a.algo.upper()} on {env_id} {learner_opts} for {a.timesteps} steps with {a.num_envs} envs -> {a.out}")
+    steps = planned_steps(a)
+    log = EpisodeLog(steps)
+    print(f"training {a.algo.upper()} on {env_id} {learner_opts} for {steps} steps with {a.num_envs} envs -> {a.out}")
+    if steps != a.timesteps:
+        unit = f"whole rollouts of {a.n_steps} x {a.num_envs} steps" if a.algo == "ppo" else f"steps of all {a.num_envs} envs"
+        print(f"  ({a.timesteps} asked, rounded up to {unit})")
     t0 = time.perf_counter()
     model.learn(total_timesteps=a.timesteps, callback=log.callback)
     train_s = time.perf_counter() - t0
@@ -207,7 +236,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     name = f"{a.algo}_{a.timesteps}" + (f"_{a.action_mode}" if a.action_mode else "")
     policies: dict[str, Any] = {}
     if a.task == "RoofCrawl":
-        policies.update(scripted_policies(base.observation_labels, seed=a.eval_seed))
+        policies.update(scripted_policies(base.observation_layout, seed=a.eval_seed))
     else:
         policies["random"] = RandomPolicy(a.eval_seed, base.action_space.shape[0])
     # The same seeded courses for all (the action mode draws nothing).
@@ -223,7 +252,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     }
     write_table(rows, a.out, title, meta)
     refs = {r["policy"]: r["mean_return"] for r in rows}
-    plot_curve(log.episodes, os.path.join(a.out, "learning_curve.png"), f"{a.algo.upper()} on {env_id} {opts}", refs)
+    curve_title = f"{a.algo.upper()} on {env_id} {learner_opts}, {int(model.num_timesteps)} steps"
+    plot_curve(log.episodes, os.path.join(a.out, "learning_curve.png"), curve_title, refs, learner=name)
     print(f"evaluation took {eval_s:.1f} s; wrote {', '.join(sorted(os.listdir(a.out)))} in {a.out}")
     return 0
 

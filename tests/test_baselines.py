@@ -31,15 +31,15 @@ ROOF = "inchworm/RoofCrawl-v0"
 
 
 @pytest.fixture(scope="module")
-def labels():
-    """RoofCrawl's observation labels."""
-    return gym.make(ROOF, substeps=2).unwrapped.observation_labels
+def layout():
+    """RoofCrawl's observation layout."""
+    return gym.make(ROOF, substeps=2).unwrapped.observation_layout
 
 
 @pytest.fixture(scope="module")
-def policies(labels):
+def policies(layout):
     """The scripted baselines by name."""
-    return scripted_policies(labels, seed=3)
+    return scripted_policies(layout, seed=3)
 
 
 def reset_observations(n, **options):
@@ -70,8 +70,8 @@ def test_max_gait_is_the_full_gait_and_random_is_seeded():
     assert np.array_equal(a, b) and len(np.unique(a)) == a.size
 
 
-def test_roof_aware_scale_follows_the_roof(labels):
-    policy = RoofAwareGait(labels)
+def test_roof_aware_scale_follows_the_roof(layout):
+    policy = RoofAwareGait(layout)
     # The maximum arch tops out above the paper's 1.3 cm safety line (1.69 cm + 0.036 cm strip).
     assert 1.6 < policy.top_cm[-1] < 1.9 and np.all(np.diff(policy.top_cm) >= 0)
     scales = policy.scale_for(np.array([3.0, 1.3, 0.8, 0.01]))
@@ -96,7 +96,7 @@ def test_roof_aware_scale_follows_the_roof(labels):
 
 def test_gap_floor_continues_a_roof_that_ends_between_samples():
     line = np.array([[1.4, 1.3, 1.2, 3.0, 3.0, 1.0, 1.1, 1.2]])
-    floor = gap_floor(line)
+    floor = gap_floor(line, 3.0)
     assert floor.shape == (1, 7)
     assert floor[0, 2] == pytest.approx(1.1)  # descends 0.1 per gap: ends lower than 1.2
     assert floor[0, 3] == 3.0  # no roof on either side
@@ -104,8 +104,8 @@ def test_gap_floor_continues_a_roof_that_ends_between_samples():
     assert floor[0, 0] == pytest.approx(1.3)
 
 
-def test_roof_profile_memory_resets_with_the_episode(labels):
-    policy = RoofProfileGait(labels)
+def test_roof_profile_memory_resets_with_the_episode(layout):
+    policy = RoofProfileGait(layout)
     env, _ = reset_observations(1, course="paper_step")
     obs, _ = env.reset(seed=0)
     for _ in range(5):
@@ -121,11 +121,11 @@ def test_roof_profile_memory_resets_with_the_episode(labels):
     assert len(policy._maps[0]) == int((obs[:24] < 3.0).sum()) and policy._pos_cm[0] == 0.0
 
 
-def test_paper_step_roof_aware_collides_less_than_max_gait(labels):
+def test_paper_step_roof_aware_collides_less_than_max_gait(layout):
     opts = dict(course="paper_step", substeps=2)
     max_gait = evaluate(MaxGait(), ROOF, 2, seed=7, name="max", **opts)
-    aware = evaluate(RoofAwareGait(labels), ROOF, 2, seed=7, name="aware", **opts)
-    profile = evaluate(RoofProfileGait(labels), ROOF, 2, seed=7, name="profile", **opts)
+    aware = evaluate(RoofAwareGait(layout), ROOF, 2, seed=7, name="aware", **opts)
+    profile = evaluate(RoofProfileGait(layout), ROOF, 2, seed=7, name="profile", **opts)
     # MaxGait ignores the roof: its 1.7 cm arch hits the 1.3 cm safety line within ~100 cycles.
     assert max_gait["collision_rate"] == 1.0 and max_gait["mean_length"] < 150
     assert aware["collision_rate"] <= max_gait["collision_rate"]
@@ -182,6 +182,32 @@ def test_train_sb3_end_to_end(tmp_path):
     model = PPO.load(out / "model.zip", device="cpu")
     stats = VecNormalize.load(str(out / "vecnormalize.pkl"), VecEnv("RoofCrawl", num_envs=1, substeps=2))
     assert model.observation_space.shape == (32,) and stats.obs_rms.count > 500
+
+
+def test_learning_curve_draws_the_learner_last_and_distinct(tmp_path):
+    import argparse
+
+    from train_sb3 import planned_steps, plot_curve
+
+    episodes = [(100 * k, -1.0 + 0.01 * k, 10) for k in range(1, 60)]
+    refs = {"ppo_5000_gait_fraction": 0.501, "max_gait": 0.5, "random": -2.0}
+    fig = plot_curve(episodes, str(tmp_path / "c.png"), "PPO on RoofCrawl {'action_mode': 'gait_fraction'}", refs,
+                     learner="ppo_5000_gait_fraction")
+    assert (tmp_path / "c.png").stat().st_size > 1000
+    ax = fig.axes[0]
+    learner = [line for line in ax.get_lines() if line.get_label().startswith("ppo_5000")]
+    others = [line for line in ax.get_lines() if line.get_label().startswith(("max_gait", "random"))]
+    assert len(learner) == 1 and len(others) == 2
+    # On top of the nearly equal max_gait line, solid, and in a colour of its own.
+    assert all(learner[0].get_zorder() > o.get_zorder() for o in others)
+    assert learner[0].get_linestyle() == "-" and all(o.get_linestyle() == "--" for o in others)
+    assert all(learner[0].get_color() != o.get_color() for o in others)
+    assert "gait_fraction" in ax.get_title()
+    # SB3 trains whole PPO rollouts (n_steps x envs) and whole SAC vector steps.
+    run = argparse.Namespace(timesteps=50_000, n_steps=256, num_envs=8, algo="ppo")
+    assert planned_steps(run) == 51_200
+    assert planned_steps(argparse.Namespace(timesteps=51_200, n_steps=256, num_envs=8, algo="ppo")) == 51_200
+    assert planned_steps(argparse.Namespace(timesteps=50_001, n_steps=256, num_envs=8, algo="sac")) == 50_008
 
 
 @pytest.mark.parametrize(

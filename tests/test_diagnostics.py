@@ -58,9 +58,80 @@ def test_the_python_effect_explains_it_down_to_the_noise(crosstalk_data):
     assert not d["unexplained_structure"]
 
 
-def test_forcing_the_python_effect_in(crosstalk_data):
-    d = dg.diagnose(*crosstalk_data, add=["cross_talk"], effects=[], extra_effects=[CrossTalk()])
+def test_forcing_the_python_effect_in(crosstalk_data, tmp_path):
+    d = dg.diagnose(
+        *crosstalk_data, add=["cross_talk"], effects=[], extra_effects=[CrossTalk()], report=tmp_path / "report"
+    )
     assert d["forced"] == ["cross_talk"] and d["after"]["train_mse_mm2"] < 1.2 * d["noise_floor_mm2"]
+    # Reported like a selected effect, marked forced: the fitted value, its error, the refit's ΔBIC.
+    assert d["selected"] == [] and len(d["fitted"]) == 1
+    fitted = d["fitted"][0]
+    assert fitted["effect"] == "cross_talk" and fitted["forced"] is True
+    assert fitted["params"]["leak"] == pytest.approx(0.05, rel=0.05)
+    assert 0 < fitted["std_errors"]["leak"] < 0.005 and fitted["delta_bic"] < -10
+    assert fitted["delta_bic_linear"] is None  # not screened
+    html = (tmp_path / "report" / "index.html").read_text()
+    assert "<tr><td>forced</td><td>cross_talk</td><td>leak = 0.05" in html
+
+
+class LocatedGain(dg.Effect):
+    """A gain error on one actuator, the actuator a location parameter (grid 0, 2, 4): records
+    the parameters of every call, so a test sees where a fit starts."""
+
+    name = "located_gain"
+    params = [dg.Param("gain", "1", prior=(-0.5, 0.5), plausible=0.1), dg.Param("actuator", "1", (0.0, 4.0), 2.0, grid=[0.0, 2.0, 4.0])]
+
+    def __init__(self):
+        self.calls = []
+
+    def voltages(self, params, times, volts):
+        self.calls.append(list(params))
+        out = volts.copy()
+        out[:, int(round(params[1]))] *= 1.0 + params[0]
+        return out
+
+
+@pytest.mark.parametrize(
+    "spec, start",
+    [
+        ("located_gain:gain=0.1,actuator=0", [0.1, 0.0]),  # an explicit 0 is kept
+        ("located_gain:gain=0.1", [0.1, 2.0]),  # an omitted location starts at its plausible value
+        ("located_gain", [0.0, 2.0]),  # an omitted magnitude is 0 (absent)
+        ("located_gain:actuator=4,gain=-0.2", [-0.2, 4.0]),
+    ],
+)
+def test_forced_effects_start_where_the_spec_says(tmp_path, spec, start):
+    train, _ = dg.synthesize(tmp_path, [], shots=4, seed=1)
+    effect = LocatedGain()
+    dg.diagnose(train, add=[spec], effects=[], extra_effects=[effect])
+    assert effect.calls[0] == start
+
+
+@pytest.mark.parametrize(
+    "spec, words",
+    [
+        ("located_gain:gain=x", "effect spec 'located_gain:gain=x': at column 19: 'x' is not a number"),
+        ("located_gain:gain=1..0", "at column 19: the range 1..0 is reversed"),
+        ("located_gain:gain=0..1", "'gain' is a range"),
+        ("located_gain:width=1", r"has no parameter 'width' \(its parameters are: gain, actuator\)"),
+        ("gravity", r"there is no effect 'gravity' \(the effects are: located_gain, actuator_gain,"),
+    ],
+)
+def test_bad_specs_are_the_cores_errors(tmp_path, spec, words):
+    train, _ = dg.synthesize(tmp_path, [], shots=4, seed=1)
+    with pytest.raises(ValueError, match=words):
+        dg.diagnose(train, add=[spec], effects=[], extra_effects=[LocatedGain()])
+    with pytest.raises(ValueError, match=words):
+        dg.synthesize(tmp_path / "s", [spec], shots=4, extra_effects=[LocatedGain()])
+
+
+def test_native_functions_refuse_unknown_keywords(tmp_path):
+    from inchworm import _native
+
+    with pytest.raises(TypeError, match="synthesize\\(\\) got an unexpected keyword argument 'noise'"):
+        _native.synthesize(str(tmp_path), noise=0.1)
+    with pytest.raises(TypeError, match="argument 'shots'"):
+        _native.synthesize(str(tmp_path), shots="many")
 
 
 def test_predict_and_plots(tmp_path):
@@ -71,9 +142,20 @@ def test_predict_and_plots(tmp_path):
     import matplotlib
 
     matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
     d = dg.diagnose(train)
-    dg.plot_errors(d)
-    dg.plot_ranking(d)
+    errors = dg.plot_errors(d, save=tmp_path / "errors.png")
+    ranking = dg.plot_ranking(d, save=tmp_path / "ranking.png")
+    # Each plot has its own figure and one axes, and both were written.
+    assert errors is not ranking and len(errors.axes) == 1 and len(ranking.axes) == 1
+    assert (tmp_path / "errors.png").stat().st_size > 1000 and (tmp_path / "ranking.png").stat().st_size > 1000
+    assert len(errors.axes[0].collections[0].get_offsets()) == 4  # base, base+α, after, after+α
+    assert [p.get_width() for p in ranking.axes[0].patches] == [r["delta_bic"] for r in d["ranking"]][::-1]
+    # On a caller's axes, the plot draws there.
+    fig, ax = plt.subplots()
+    assert dg.plot_errors(d, ax=ax) is fig
+    plt.close("all")
 
 
 @pytest.mark.parametrize(

@@ -1,4 +1,4 @@
-"""The stable-baselines3 adapter: PPO and SAC learn through it, it agrees with DummyVecEnv
+"""The stable-baselines3 adapter: PPO runs and SAC learns through it, it agrees with DummyVecEnv
 over the single environment, and it works under VecMonitor and VecNormalize."""
 
 import gymnasium as gym
@@ -24,10 +24,49 @@ def test_ppo_learns_on_roof_crawl_without_error():
     assert all(np.isfinite(info["r"]) for info in model.ep_info_buffer)
 
 
-def test_sac_learns_on_target_shape_without_error():
-    model = SAC("MlpPolicy", VecEnv("TargetShape", num_envs=2, seed=1), learning_starts=50, seed=0, device="cpu")
-    model.learn(200)
-    assert model.num_timesteps >= 200
+def _reward_per_step(policy) -> float:
+    """Mean reward per step of ``policy`` (deterministic) over 20 episodes of 5 steps towards
+    the paper's five shapes, from the same seeds for every policy."""
+    env = VecEnv("TargetShape", num_envs=1, seed=100, targets="paper", max_episode_steps=5)
+    rewards, lengths = evaluate_policy(
+        policy, env, n_eval_episodes=20, deterministic=True, return_episode_rewards=True, warn=False
+    )
+    return float(np.sum(rewards) / np.sum(lengths))
+
+
+class _RandomVoltages:
+    """Uniform random actions, as a policy for ``evaluate_policy``."""
+
+    def __init__(self, seed: int) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=False):
+        return self.rng.uniform(-1, 1, (obs.shape[0], 5)).astype(np.float32), None
+
+
+def test_sac_learns_the_paper_shapes_through_the_adapter():
+    """SAC trained through the adapter for 4 000 steps (8 environments, 500 updates) on
+    TargetShape's five paper shapes at least halves the per-step shape error (reward −e/e₀) of
+    its untrained self and of random voltages. Measured: −0.2 and −0.5 per step (seeds 0, 1)
+    against −2.3 untrained and −5.2 random, 15–60 s; with learning_rate=0 it stays at −2.3 and
+    the test fails."""
+    venv = VecEnv("TargetShape", num_envs=8, seed=1, targets="paper", max_episode_steps=5)
+    model = SAC(
+        "MlpPolicy",
+        venv,
+        learning_rate=1e-3,
+        learning_starts=100,
+        batch_size=128,
+        policy_kwargs={"net_arch": [64, 64]},
+        seed=0,
+        device="cpu",
+    )
+    untrained = _reward_per_step(model)
+    random = _reward_per_step(_RandomVoltages(0))
+    model.learn(4000)
+    assert model.num_timesteps >= 4000
+    trained = _reward_per_step(model)
+    assert trained > 0.5 * max(untrained, random), f"trained {trained:.3f}, untrained {untrained:.3f}, random {random:.3f}"
 
 
 def test_done_infos_follow_sb3s_contract():

@@ -95,8 +95,7 @@ def test_out_of_range_actions_are_clipped_not_rejected():
         ({"substeps": 0}, "substeps"),
         ({"loss_weight": float("nan")}, "loss_weight"),
         ({"targets": "paper"}, "targets"),
-        ({"course": "no/such/roof.toml"}, "no/such/roof.toml"),
-        ({"robot": "no/such/robot.toml"}, "no/such/robot.toml"),
+        ({"course": "no_such_course"}, "no_such_course"),
         ({"course": {"length_m": [0.5, 0.1]}}, "length_m"),
         ({"loss_weight": "heavy"}, "option 'loss_weight'"),
         ({"effects": [1]}, "option 'effects'"),
@@ -107,6 +106,12 @@ def test_out_of_range_actions_are_clipped_not_rejected():
 def test_bad_options_are_clear_errors(options, words):
     with pytest.raises(ValueError, match=words):
         gym.make("inchworm/RoofCrawl-v0", **options)
+
+
+@pytest.mark.parametrize("option", ["robot", "course"])
+def test_missing_files_raise_file_not_found(option):
+    with pytest.raises(FileNotFoundError, match="no/such/file.toml"):
+        gym.make("inchworm/RoofCrawl-v0", **{option: "no/such/file.toml"})
 
 
 def test_bad_render_mode_and_reset_options():

@@ -38,7 +38,7 @@ def test_bad_snapshots_raise_value_error():
     before = env.get_state()
     with pytest.raises(ValueError, match="another task"):
         env.set_state(other.get_state())
-    with pytest.raises(ValueError, match="IWSNAP03"):
+    with pytest.raises(ValueError, match="IWSNAP0"):
         env.set_state(b"not a snapshot")
     with pytest.raises(ValueError, match="damaged"):
         env.set_state(before[: len(before) // 3])

@@ -2,7 +2,7 @@
 //!
 //! The physics core of the inchworm project: a quasi-static soft-body model of a
 //! five-actuator piezoelectric strip ([`beam`], [`robot`]), and the crawl simulator built on
-//! it ([`sim`]), and the reinforcement-learning environments on top ([`env`]). Units are SI
+//! it ([`sim`]), and the reinforcement-learning environments on top ([`rl`]). Units are SI
 //! throughout.
 //!
 //! ```
@@ -17,18 +17,22 @@
 #![allow(clippy::needless_range_loop)]
 // `!(x > 0.0)` is the NaN-rejecting comparison, on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
+#![warn(missing_docs)]
 
 pub mod beam;
+pub mod control;
 pub mod diagnose;
 pub mod effects;
 pub mod elastica;
-pub mod env;
 pub mod error;
+pub mod hardware;
 pub mod math;
 pub mod measure;
+pub mod plant;
 pub mod render;
-pub mod report;
+pub mod rl;
 pub mod robot;
 pub mod sim;
+pub mod summary;
 
 pub use error::{Error, Result};

@@ -186,7 +186,7 @@ fn the_lift_off_edge_makes_the_energy_stationary() {
 fn zero_adhesion_gives_the_plain_shapes_exactly() {
     let robot = Robot::default_robot();
     let stack = EffectStack::new(vec![AppliedEffect::parse("adhesion:energy_j_per_m2=0").unwrap()]);
-    let mut rng = inchworm::math::rng::Rng::seed_from_u64(11);
+    let mut rng = inchworm::math::Rng::seed_from_u64(11);
     let mut problem = robot.problem(&[0.0; 5]).unwrap();
     let (mut plain, mut sticky) = (solver(), solver());
     for _ in 0..60 {
@@ -228,7 +228,7 @@ fn bad_adhesion_energies_are_refused() {
 fn random_shapes_on_a_sticky_floor_are_mostly_exact() {
     let robot = Robot::default_robot();
     let stack = EffectStack::new(vec![AppliedEffect::parse("adhesion:energy_j_per_m2=0.02").unwrap()]);
-    let mut rng = inchworm::math::rng::Rng::seed_from_u64(3);
+    let mut rng = inchworm::math::Rng::seed_from_u64(3);
     let mut problem = robot.problem(&[0.0; 5]).unwrap();
     let mut solver = solver();
     let mut approximate = 0;

@@ -157,6 +157,34 @@ fn synth_then_diagnose_names_the_effect_in_json_and_html() {
     assert!(v["ranking"][0]["params"]["kappa0_per_m"].as_f64().is_some());
     let html = std::fs::read_to_string(report.join("index.html")).unwrap();
     assert!(html.contains("<svg") && html.contains("precurvature"));
+    // Forced in, the effect is refit and reported with its fitted value, marked forced, in
+    // the text, the JSON and the report (not ranked: it is not a candidate).
+    let (ok, out, err) = inchworm(&[
+        "diagnose",
+        dir.join("train.csv").to_str().unwrap(),
+        "--test",
+        dir.join("test.csv").to_str().unwrap(),
+        "--add",
+        "precurvature",
+        "--effects",
+        "camera",
+        "--json",
+        json.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert!(ok, "{err}");
+    let line = out.lines().find(|l| l.starts_with("forced        precurvature: kappa0_per_m=")).expect(&out);
+    let value: f64 =
+        line["forced        precurvature: kappa0_per_m=".len()..].split(' ').next().unwrap().parse().unwrap();
+    assert!((value - 0.3).abs() < 0.015, "{line}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let fitted = &v["fitted"][0];
+    assert_eq!((&fitted["effect"], &fitted["forced"]), (&"precurvature".into(), &true.into()), "{fitted}");
+    assert!((fitted["params"]["kappa0_per_m"].as_f64().unwrap() - 0.3).abs() < 0.015, "{fitted}");
+    assert!(v["ranking"].as_array().unwrap().iter().all(|r| r["forced"] == false && r["effect"] != "precurvature"));
+    let html = std::fs::read_to_string(report.join("index.html")).unwrap();
+    assert!(html.contains("<tr><td>forced</td><td>precurvature</td><td>kappa0_per_m = "), "{html}");
     std::fs::remove_dir_all(&dir).ok();
 }
 
@@ -165,7 +193,86 @@ fn diagnose_errors_name_the_problem() {
     let (ok, _, err) = inchworm(&["diagnose", "no/such/file.csv"]);
     assert!(!ok && err.contains("no/such/file.csv"), "{err}");
     let (ok, _, err) = inchworm(&["synth", "--effect", "gravity:g=2", "--out", "/tmp/x"]);
-    assert!(!ok && err.contains("library"), "{err}");
+    assert!(!ok && err.contains("no effect 'gravity'") && err.contains("precurvature"), "{err}");
+    let (ok, _, err) = inchworm(&["diagnose", "x.csv", "--add", "precurvature:kappa0_per_m=0..1"]);
+    assert!(!ok && err.contains("is a range"), "{err}");
     let (ok, _, err) = inchworm(&["diagnose", "x.csv", "--effects", "precurvature,warp"]);
     assert!(!ok && err.contains("warp"), "{err}");
+}
+
+/// The repository's root (the crate is `env/`).
+fn repository() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).parent().expect("env/ has a parent").to_path_buf()
+}
+
+#[test]
+fn help_points_at_the_projects_own_docs() {
+    for args in [
+        vec!["--help"],
+        vec!["shape", "--help"],
+        vec!["crawl", "--help"],
+        vec!["synth", "--help"],
+        vec!["diagnose", "--help"],
+    ] {
+        let (ok, out, _) = inchworm(&args);
+        assert!(ok, "{args:?}");
+        for outside in ["MODEL.md", "FORMAT.md", "shared/"] {
+            assert!(!out.contains(outside), "{args:?} points outside the repository ({outside}): {out}");
+        }
+        for path in named_repository_paths(&out) {
+            assert!(repository().join(&path).is_file(), "{args:?} names {path}, which the repository lacks");
+        }
+    }
+    let (_, top, _) = inchworm(&["--help"]);
+    assert!(top.contains("docs/README.md"), "{top}");
+}
+
+/// Every `docs/….md` and `scenarios/….toml` path a text names.
+fn named_repository_paths(text: &str) -> Vec<String> {
+    text.split(|c: char| c.is_whitespace() || "(),;:`'".contains(c))
+        .map(|w| w.trim_end_matches('.'))
+        .filter(|w| {
+            (w.starts_with("docs/") && w.ends_with(".md")) || (w.starts_with("scenarios/") && w.ends_with(".toml"))
+        })
+        .map(String::from)
+        .collect()
+}
+
+#[test]
+fn a_gait_that_is_neither_built_in_nor_a_file_lists_the_choices() {
+    let (ok, _, err) = inchworm(&["crawl", "--voltages", "500,500,-1500,500,500", "--gait", "sideways"]);
+    assert!(!ok);
+    for needle in ["'sideways'", "`forward`", "`backward`", "docs/files.md", "scenarios/gaits/forward_at_limits.toml"] {
+        assert!(err.contains(needle), "missing {needle}: {err}");
+    }
+}
+
+#[test]
+fn zero_cycles_fail_before_any_warning() {
+    // 520 V is outside the default robot's +500 V limit: a run would warn about it.
+    let (ok, _, err) = inchworm(&["crawl", "--voltages", "520,520,-1500,520,520", "--cycles", "0"]);
+    assert!(!ok);
+    assert!(err.contains("--cycles") && err.contains("at least 1"), "{err}");
+    assert!(!err.contains("warning"), "warned before failing: {err}");
+    let (ok, _, err) = inchworm(&["crawl", "--voltages", "520,520,-1500,520,520", "--cycles", "1"]);
+    assert!(ok && err.contains("warning"), "the same voltages over one cycle should warn: {err}");
+}
+
+#[test]
+fn the_example_gait_file_crawls_as_the_forward_gait_at_the_limits() {
+    let file = repository().join("scenarios/gaits/forward_at_limits.toml");
+    let crawl = |extra: &[&str]| {
+        let mut args = vec!["crawl", "--cycles", "3", "--json"];
+        args.extend_from_slice(extra);
+        let (ok, out, err) = inchworm(&args);
+        assert!(ok, "{extra:?}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&out).expect("JSON");
+        (v["displacement_per_cycle_cm"].clone(), v["states_v"].clone(), err)
+    };
+    let (from_file, states, warnings) = crawl(&["--gait", file.to_str().expect("utf-8 path")]);
+    let (built_in, built_in_states, _) = crawl(&["--voltages", "500,500,-1500,500,500"]);
+    assert_eq!(states, built_in_states);
+    assert_eq!(from_file, built_in);
+    assert!(from_file[0].as_f64().expect("a stride") > 0.2, "{from_file}");
+    assert!(!warnings.contains("warning"), "the example is inside the limits: {warnings}");
 }

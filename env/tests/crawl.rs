@@ -2,10 +2,10 @@
 //! convergence, the paper's step-roof arches and exact roof clearance.
 
 use inchworm::robot::Robot;
-use inchworm::sim::clearance::shape_clearance;
-use inchworm::sim::crawl::{CrawlOptions, Crawler};
-use inchworm::sim::gait::Gait;
-use inchworm::sim::roof::{Roof, RoofLoss};
+use inchworm::sim::shape_clearance;
+use inchworm::sim::Gait;
+use inchworm::sim::{CrawlOptions, Crawler};
+use inchworm::sim::{Roof, RoofLoss};
 
 const GAIT_V: [f64; 5] = [520.0, 520.0, -1500.0, 520.0, 520.0];
 
@@ -48,7 +48,7 @@ fn displacement_converges_with_substeps() {
 fn random_gait_displacements(substeps: usize, count: usize) -> Vec<f64> {
     let robot = Robot::default_robot();
     let limits = robot.limits;
-    let mut rng = inchworm::math::rng::Rng::seed_from_u64(11);
+    let mut rng = inchworm::math::Rng::seed_from_u64(11);
     let mut c = Crawler::new(robot, CrawlOptions { substeps, ..CrawlOptions::default() }, 0.0).unwrap();
     (0..count)
         .map(|_| {
@@ -114,7 +114,7 @@ fn paper_step() -> Roof {
         .unwrap()
 }
 
-fn clearance_at(v: &[f64], back_x: f64, roof: &Roof) -> inchworm::sim::roof::Clearance {
+fn clearance_at(v: &[f64], back_x: f64, roof: &Roof) -> inchworm::sim::Clearance {
     let robot = Robot::default_robot();
     let shape = robot.solve_shape(v).unwrap();
     shape_clearance(&shape, back_x, robot.thickness(), roof, &RoofLoss::default())

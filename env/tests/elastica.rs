@@ -472,43 +472,6 @@ fn point_loads_supports_and_bumpy_ground() {
     assert!(wavy.contacts().len() >= 2, "{:?}", wavy.contacts());
 }
 
-#[test]
-#[ignore]
-fn timing_of_the_paper_arch() {
-    let robot = Robot::default_robot();
-    let opts = ElasticaOptions::default();
-    let p = robot.problem(&PAPER_ARCH).unwrap();
-    let near = solve_elastica(&robot.problem(&[305.0, 255.0, -1285.0, 260.0, 298.0]).unwrap(), &opts, None).unwrap();
-    let reps = 200;
-    let t = std::time::Instant::now();
-    let mut it = 0;
-    for _ in 0..reps {
-        it = solve_elastica(&p, &opts, None).unwrap().iterations();
-    }
-    let cold = t.elapsed().as_secs_f64() / reps as f64;
-    let t = std::time::Instant::now();
-    let mut wit = 0;
-    for _ in 0..reps {
-        wit = solve_elastica(&p, &opts, Some(&near)).unwrap().iterations();
-    }
-    let warm = t.elapsed().as_secs_f64() / reps as f64;
-    let same = solve_elastica(&p, &opts, None).unwrap();
-    let t = std::time::Instant::now();
-    let mut sit = 0;
-    for _ in 0..reps {
-        sit = solve_elastica(&p, &opts, Some(&same)).unwrap().iterations();
-    }
-    let resolve = t.elapsed().as_secs_f64() / reps as f64;
-    println!(
-        "paper arch, {} segments: cold {:.3} ms ({it} iterations), warm from 5 V away {:.3} ms ({wit} iterations), \
-         re-solve from its own solution {:.3} ms ({sit} iterations)",
-        opts.segments,
-        cold * 1e3,
-        warm * 1e3,
-        resolve * 1e3
-    );
-}
-
 /// A contact zone shorter than an element (here about 0.5 mm, elements 1.7 mm) has no exact
 /// representation on the mesh; the active set used to cycle between a two-node zone, a
 /// one-node zone and a tangent point and never converge. It now settles, balanced; one node

@@ -2,8 +2,8 @@
 //! against a hand-written reference loop over single environments (what gymnasium's
 //! SyncVectorEnv does), snapshots by cloning, and bad actions.
 
-use inchworm::env::{AutoresetMode, Batch, Env, EnvConfig, Task, TaskKind, VecEnv};
-use inchworm::math::rng::Rng;
+use inchworm::math::Rng;
+use inchworm::rl::{AutoresetMode, Batch, Env, EnvConfig, TaskKind, VecEnv};
 
 fn config(json: &str) -> EnvConfig {
     EnvConfig::from_json(json).unwrap()
@@ -232,10 +232,8 @@ fn roof_crawl_rewards_forward_motion_and_punishes_collisions() {
     env.reset(Some(0), &mut obs).unwrap();
     // The paper's arch: about 0.17 cm per cycle in the open, reward d / 0.25 cm.
     let limits = env.task().voltage_limits();
-    let a: Vec<f32> = [300.0, 258.0, -1292.0, 258.0, 300.0]
-        .iter()
-        .map(|&v| inchworm::env::action::action_of(&limits, v) as f32)
-        .collect();
+    let a: Vec<f32> =
+        [300.0, 258.0, -1292.0, 258.0, 300.0].iter().map(|&v| inchworm::rl::action_of(&limits, v) as f32).collect();
     let out = env.step(&a, &mut obs).unwrap();
     assert!(out.displacement > 0.001 && !out.terminated, "{out:?}");
     assert!((out.reward - out.displacement / 0.0025).abs() < 1e-9);
@@ -319,7 +317,7 @@ fn snapshots_restore_identical_futures_into_fresh_environments() {
                 env.reset(None, &mut obs).unwrap();
             }
         }
-        let snap = env.snapshot();
+        let snap = env.snapshot().unwrap();
         let mut other = Env::new(kind, &cfg).unwrap();
         other.reset(Some(99), &mut obs2).unwrap();
         other.step(&random_actions(&mut rng, 5, 0.9), &mut obs2).unwrap();
@@ -349,20 +347,23 @@ fn foreign_or_damaged_snapshots_are_refused_and_change_nothing() {
     crawl.reset(Some(1), &mut o).unwrap();
     let mut o2 = vec![0.0; shape.observation_space().len()];
     shape.reset(Some(1), &mut o2).unwrap();
-    let snap = crawl.snapshot();
-    let before = shape.snapshot();
+    let snap = crawl.snapshot().unwrap();
+    let before = shape.snapshot().unwrap();
     let e = shape.restore(&snap).unwrap_err().to_string();
     assert!(e.contains("another task"), "{e}");
     let mut other_options = Env::new(TaskKind::RoofCrawl, &config(r#"{"substeps": 3}"#)).unwrap();
     assert!(other_options.restore(&snap).unwrap_err().to_string().contains("other options"));
-    assert!(crawl.restore(b"hello").unwrap_err().to_string().contains("IWSNAP03"));
+    assert!(crawl.restore(b"hello").unwrap_err().to_string().contains("IWSNAP0"));
+    let mut older = snap.clone();
+    older[..8].copy_from_slice(b"IWSNAP04");
+    assert!(crawl.restore(&older).unwrap_err().to_string().contains("of this version"));
     assert!(crawl.restore(&snap[..snap.len() / 2]).unwrap_err().to_string().contains("damaged"));
     let mut flipped = snap.clone();
     for b in flipped.iter_mut().skip(40).step_by(97) {
         *b ^= 0xA5;
     }
     let _ = crawl.restore(&flipped); // may or may not decode; must not panic
-    assert_eq!(shape.snapshot(), before, "a refused snapshot must leave the environment as it was");
+    assert_eq!(shape.snapshot().unwrap(), before, "a refused snapshot must leave the environment as it was");
 }
 
 #[test]
@@ -385,17 +386,17 @@ fn vector_snapshots_restore_one_sub_environment() {
 
 #[test]
 fn rollouts_branch_from_a_snapshot_like_stepping_copies() {
-    use inchworm::env::rollout::rollouts;
+    use inchworm::rl::rollouts;
     let mut env = Env::new(TaskKind::RoofCrawl, &config(r#"{"substeps": 2, "course": "paper_step"}"#)).unwrap();
     let d = env.observation_space().len();
     let mut obs = vec![0.0; d];
     env.reset(Some(3), &mut obs).unwrap();
-    let state = env.snapshot();
+    let state = env.snapshot().unwrap();
     let mut rng = Rng::seed_from_u64(8);
     let (k, t) = (3, 4);
     let actions = random_actions(&mut rng, k * t * 5, 0.8);
     let out = rollouts(&env, &state, &actions, k, t).unwrap();
-    assert_eq!(env.snapshot(), state, "rollouts must not touch the environment");
+    assert_eq!(env.snapshot().unwrap(), state, "rollouts must not touch the environment");
     for b in 0..k {
         let mut copy = env.clone();
         for s in 0..out.steps[b] {

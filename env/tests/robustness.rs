@@ -2,7 +2,7 @@
 //! and warm-started along ramps, as the simulator and the environments use it.
 
 use inchworm::beam::{Shape, ShapeSolver, SolverOptions};
-use inchworm::math::rng::Rng;
+use inchworm::math::Rng;
 use inchworm::robot::Robot;
 
 fn check(shape: &Shape, robot: &Robot) {
@@ -65,8 +65,8 @@ fn former_dead_ends_solve_exactly() {
 /// sub-step is solved exactly (warm, along the voltage path, or cold), none approximately.
 #[test]
 fn perturbed_arch_cycles_stay_exact() {
-    use inchworm::sim::crawl::{CrawlOptions, Crawler};
-    use inchworm::sim::gait::Gait;
+    use inchworm::sim::Gait;
+    use inchworm::sim::{CrawlOptions, Crawler};
     let robot = Robot::default_robot();
     let mut rng = Rng::seed_from_u64(7);
     let mut crawler = Crawler::new(robot.clone(), CrawlOptions::default(), 0.0).unwrap();

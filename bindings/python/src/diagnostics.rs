@@ -1,18 +1,20 @@
 //! The diagnostics from Python: `diagnose`, `synthesize`, the effect library's description,
 //! and user-defined effects written in Python that join the ranking and the refit.
 
-use crate::errors::IntoPyResult;
+use crate::errors::{to_py, IntoPyResult};
 use inchworm::beam::ShapeProblem;
-use inchworm::diagnose::synth::{synthesize as synth, SynthOptions};
 use inchworm::diagnose::{diagnose as run_diagnose, DiagnoseOptions};
+use inchworm::diagnose::{synthesize as synth, SynthOptions};
 use inchworm::effects::{
-    by_name, library, AppliedEffect, Channel, Effect, EffectInfo, EffectStack, ParamInfo, ShotContext,
+    by_name, library, Channel, Effect, EffectInfo, EffectSpec, EffectStack, ParamInfo, ShotContext,
 };
 use inchworm::robot::Robot;
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods};
+use pyo3::conversion::FromPyObjectOwned;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -159,113 +161,160 @@ impl Effect for PyEffect {
     }
 }
 
-/// Parses effect specs (`name:param=value,..`) against the user's Python effects first, then
-/// the library.
-fn effects_of(
-    py: Python<'_>,
-    specs: &[String],
-    extra: Vec<Py<PyAny>>,
-) -> PyResult<(EffectStack, Vec<Arc<dyn Effect>>)> {
-    let mut user: Vec<Arc<dyn Effect>> = Vec::new();
-    for object in extra {
-        user.push(Arc::new(PyEffect::new(py, object)?));
-    }
-    let mut out = Vec::new();
-    for spec in specs {
-        let (name, rest) = spec.split_once(':').unwrap_or((spec.as_str(), ""));
-        let applied =
-            match user.iter().find(|u| u.info().name == name.trim()) {
-                Some(u) => {
-                    let mut params: Vec<f64> =
-                        u.info().params.iter().map(|p| if p.is_magnitude() { 0.0 } else { p.plausible }).collect();
-                    for item in rest.split(',').map(str::trim).filter(|x| !x.is_empty()) {
-                        let (k, v) = item.split_once('=').ok_or_else(|| {
-                            PyValueError::new_err(format!("effect '{name}': '{item}' is not param=value"))
-                        })?;
-                        let i =
-                            u.info().params.iter().position(|p| p.name == k.trim()).ok_or_else(|| {
-                                PyValueError::new_err(format!("effect '{name}' has no parameter '{k}'"))
-                            })?;
-                        params[i] = v.trim().parse().map_err(|_| {
-                            PyValueError::new_err(format!("effect '{name}' parameter {k}: '{v}' is not a number"))
-                        })?;
-                    }
-                    AppliedEffect::new(u.clone(), params).py()?
-                }
-                None => AppliedEffect::parse(spec).py()?,
-            };
-        out.push(applied);
-    }
-    Ok((EffectStack::new(out), user))
+/// The user's Python effects, then the library: the candidates specs are resolved against.
+fn user_effects(py: Python<'_>, extra: Vec<Py<PyAny>>) -> PyResult<Vec<Arc<dyn Effect>>> {
+    extra.into_iter().map(|object| Ok(Arc::new(PyEffect::new(py, object)?) as Arc<dyn Effect>)).collect()
 }
 
-/// Diagnoses the measurement file `train` (and held-out `test`); returns the diagnosis as
-/// JSON. `extra` are Python effect objects joining the candidates.
-#[pyfunction]
-#[pyo3(signature = (train, test=None, robot=None, add=Vec::new(), effects=None, extra=Vec::new(), report=None))]
-#[allow(clippy::too_many_arguments)]
-pub fn diagnose_json(
-    py: Python<'_>,
-    train: &str,
-    test: Option<&str>,
-    robot: Option<&str>,
+/// Resolves effect specs (`name:param=value,..`, the core's one grammar and default rule)
+/// against the user's Python effects first, then the library.
+fn effects_of(specs: &[String], user: &[Arc<dyn Effect>]) -> PyResult<EffectStack> {
+    let candidates: Vec<Arc<dyn Effect>> = user.iter().cloned().chain(library()).collect();
+    let applied = specs
+        .iter()
+        .map(|s| s.parse::<EffectSpec>().and_then(|spec| spec.applied(&candidates)))
+        .collect::<inchworm::Result<Vec<_>>>()
+        .py()?;
+    Ok(EffectStack::new(applied))
+}
+
+/// The keyword arguments of a native function, taken by name; one left over is an error.
+struct Keywords<'py> {
+    function: &'static str,
+    dict: Option<Bound<'py, PyDict>>,
+}
+
+impl<'py> Keywords<'py> {
+    fn new(function: &'static str, dict: Option<&Bound<'py, PyDict>>) -> Keywords<'py> {
+        Keywords { function, dict: dict.cloned() }
+    }
+
+    /// The argument `name` if given (`None` if not), converted to `T`.
+    fn take<T: FromPyObjectOwned<'py>>(&self, name: &str) -> PyResult<Option<T>> {
+        let Some(value) = self.dict.as_ref().map(|d| d.get_item(name)).transpose()?.flatten() else {
+            return Ok(None);
+        };
+        if let Some(d) = &self.dict {
+            d.del_item(name)?;
+        }
+        value.extract::<T>().map(Some).map_err(|e| {
+            let e: PyErr = e.into();
+            PyTypeError::new_err(format!("{}() argument '{name}': {e}", self.function))
+        })
+    }
+
+    /// Errors on a keyword argument that was not taken.
+    fn finish(self) -> PyResult<()> {
+        match self.dict.as_ref().and_then(|d| d.keys().iter().next()) {
+            Some(key) => {
+                Err(PyTypeError::new_err(format!("{}() got an unexpected keyword argument '{key}'", self.function)))
+            }
+            None => Ok(()),
+        }
+    }
+}
+
+/// The keyword arguments of [`diagnose_json`].
+struct DiagnoseRequest {
+    test: Option<String>,
+    robot: Option<String>,
     add: Vec<String>,
     effects: Option<Vec<String>>,
     extra: Vec<Py<PyAny>>,
-    report: Option<&str>,
-) -> PyResult<String> {
-    let robot = robot_of(robot)?;
-    let train_m = inchworm::measure::csv::read_file(Path::new(train)).py()?;
-    let test_m = test.map(|t| inchworm::measure::csv::read_file(Path::new(t))).transpose().py()?;
-    let mut candidates: Vec<Arc<dyn Effect>> = match effects {
+    report: Option<String>,
+}
+
+impl DiagnoseRequest {
+    fn from_keywords(k: Keywords<'_>) -> PyResult<DiagnoseRequest> {
+        let request = DiagnoseRequest {
+            test: k.take::<Option<String>>("test")?.flatten(),
+            robot: k.take::<Option<String>>("robot")?.flatten(),
+            add: k.take("add")?.unwrap_or_default(),
+            effects: k.take::<Option<Vec<String>>>("effects")?.flatten(),
+            extra: k.take("extra")?.unwrap_or_default(),
+            report: k.take::<Option<String>>("report")?.flatten(),
+        };
+        k.finish()?;
+        Ok(request)
+    }
+}
+
+/// Diagnoses the measurement file `train` (keywords: held-out `test`, `robot`, forced `add`,
+/// candidate `effects`, Python effect objects `extra` joining the candidates, `report`
+/// directory); returns the diagnosis as JSON.
+#[pyfunction]
+#[pyo3(
+    signature = (train, **keywords),
+    text_signature = "(train, *, test=None, robot=None, add=..., effects=None, extra=..., report=None)"
+)]
+pub fn diagnose_json(py: Python<'_>, train: &str, keywords: Option<&Bound<'_, PyDict>>) -> PyResult<String> {
+    let r = DiagnoseRequest::from_keywords(Keywords::new("diagnose_json", keywords))?;
+    let robot = robot_of(r.robot.as_deref())?;
+    let train_m = inchworm::measure::read_file(Path::new(train)).py()?;
+    let test_m = r.test.as_deref().map(|t| inchworm::measure::read_file(Path::new(t))).transpose().py()?;
+    let mut candidates: Vec<Arc<dyn Effect>> = match &r.effects {
         None => library(),
         Some(names) => names.iter().map(|n| by_name(n)).collect::<inchworm::Result<_>>().py()?,
     };
-    let (forced, user) = effects_of(py, &add, extra)?;
+    let user = user_effects(py, r.extra)?;
+    let forced = effects_of(&r.add, &user)?.effects;
     candidates.extend(user.iter().cloned());
-    let mut forced = forced.effects;
-    for e in forced.iter_mut() {
-        // A bare name starts its location parameters at their plausible values.
-        for (k, p) in e.effect.info().params.iter().enumerate() {
-            if !p.is_magnitude() && e.params[k] == 0.0 {
-                e.params[k] = p.plausible;
-            }
-        }
-    }
     let options = DiagnoseOptions { library: Some(candidates), forced, ..DiagnoseOptions::default() };
     let d = py.detach(|| run_diagnose(&robot, &train_m, test_m.as_ref(), &options, |_| {})).py()?;
-    if let Some(dir) = report {
-        inchworm::diagnose::html::write_report(Path::new(dir), &robot, &train_m, test_m.as_ref(), &d).py()?;
+    if let Some(dir) = &r.report {
+        inchworm::diagnose::write_report(Path::new(dir), &robot, &train_m, &d, &user).py()?;
     }
     serde_json::to_string(&d).map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
-/// Writes synthetic `train.csv`, `test.csv` and `truth.json` into `out`; returns the two
-/// CSV paths.
-#[pyfunction]
-#[pyo3(signature = (out, effects=Vec::new(), noise_mm=0.3, shots=60, points=100, seed=7, robot=None, extra=Vec::new()))]
-#[allow(clippy::too_many_arguments)]
-pub fn synthesize(
-    py: Python<'_>,
-    out: &str,
+/// The keyword arguments of [`synthesize`].
+struct SynthRequest {
     effects: Vec<String>,
-    noise_mm: f64,
-    shots: usize,
-    points: usize,
-    seed: u64,
-    robot: Option<&str>,
+    options: SynthOptions,
+    robot: Option<String>,
     extra: Vec<Py<PyAny>>,
-) -> PyResult<(String, String)> {
-    let robot = robot_of(robot)?;
-    let (stack, _) = effects_of(py, &effects, extra)?;
-    let options = SynthOptions { shots, points, noise: noise_mm * 1e-3, seed };
-    let (train, test) = py.detach(|| synth(&robot, &stack, &options)).py()?;
+}
+
+impl SynthRequest {
+    fn from_keywords(k: Keywords<'_>) -> PyResult<SynthRequest> {
+        let defaults = SynthOptions::default();
+        let noise_mm: f64 = k.take("noise_mm")?.unwrap_or(0.3);
+        let request = SynthRequest {
+            effects: k.take("effects")?.unwrap_or_default(),
+            options: SynthOptions {
+                shots: k.take("shots")?.unwrap_or(defaults.shots),
+                points: k.take("points")?.unwrap_or(defaults.points),
+                noise: noise_mm * 1e-3,
+                seed: k.take("seed")?.unwrap_or(defaults.seed),
+                ..defaults
+            },
+            robot: k.take::<Option<String>>("robot")?.flatten(),
+            extra: k.take("extra")?.unwrap_or_default(),
+        };
+        k.finish()?;
+        Ok(request)
+    }
+}
+
+/// Writes synthetic `train.csv`, `test.csv` and `truth.json` into `out` (keywords: effect
+/// specs `effects`, `noise_mm`, `shots`, `points` per shot, `seed`, `robot`, Python effect
+/// objects `extra`); returns the two CSV paths.
+#[pyfunction]
+#[pyo3(
+    signature = (out, **keywords),
+    text_signature = "(out, *, effects=..., noise_mm=0.3, shots=60, points=100, seed=7, robot=None, extra=...)"
+)]
+pub fn synthesize(py: Python<'_>, out: &str, keywords: Option<&Bound<'_, PyDict>>) -> PyResult<(String, String)> {
+    let r = SynthRequest::from_keywords(Keywords::new("synthesize", keywords))?;
+    let robot = robot_of(r.robot.as_deref())?;
+    let user = user_effects(py, r.extra)?;
+    let stack = effects_of(&r.effects, &user)?;
+    let (train, test) = py.detach(|| synth(&robot, &stack, &r.options)).py()?;
     let dir = Path::new(out);
-    std::fs::create_dir_all(dir).map_err(|e| PyValueError::new_err(format!("{out}: cannot create: {e}")))?;
+    std::fs::create_dir_all(dir).map_err(|e| to_py(inchworm::Error::io(out, "create", e)))?;
     let (a, b) = (dir.join("train.csv"), dir.join("test.csv"));
     for (path, m) in [(&a, &train), (&b, &test)] {
-        std::fs::write(path, inchworm::measure::csv::write(m))
-            .map_err(|e| PyValueError::new_err(format!("{}: {e}", path.display())))?;
+        inchworm::error::write_file(path, inchworm::measure::write_csv(m)).py()?;
     }
     Ok((a.display().to_string(), b.display().to_string()))
 }
@@ -306,16 +355,8 @@ pub fn predict<'py>(
     Bound<'py, PyArray1<usize>>,
 )> {
     let robot = robot_of(robot)?;
-    let m = inchworm::measure::csv::read_file(Path::new(path)).py()?;
-    let data = inchworm::diagnose::dataset::Dataset::new(&m, robot.actuator_count()).py()?;
-    let (stack, _) = effects_of(py, &effects, Vec::new())?;
-    let mut pred = inchworm::diagnose::predict::Predictor::new(&robot).py()?;
-    let mut y = Vec::new();
-    py.detach(|| pred.predict(&data, &stack, &mut y)).py()?;
-    Ok((
-        data.x.clone().into_pyarray(py),
-        data.y.clone().into_pyarray(py),
-        y.into_pyarray(py),
-        data.shot_of.clone().into_pyarray(py),
-    ))
+    let m = inchworm::measure::read_file(Path::new(path)).py()?;
+    let stack = effects_of(&effects, &[])?;
+    let p = py.detach(|| inchworm::diagnose::predict_measurements(&robot, &m, &stack)).py()?;
+    Ok((p.x.into_pyarray(py), p.measured.into_pyarray(py), p.model.into_pyarray(py), p.shot.into_pyarray(py)))
 }

@@ -4,8 +4,11 @@
 
 use pyo3::prelude::*;
 
+mod control;
 mod diagnostics;
 mod errors;
+mod gait;
+mod hardware;
 mod model;
 mod single;
 mod vector;
@@ -16,10 +19,14 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<single::NativeEnv>()?;
     m.add_class::<vector::NativeVecEnv>()?;
     m.add_class::<model::Model>()?;
+    m.add_class::<hardware::NativeTwinSession>()?;
+    control::register(m)?;
     m.add_function(wrap_pyfunction!(diagnostics::diagnose_json, m)?)?;
     m.add_function(wrap_pyfunction!(diagnostics::synthesize, m)?)?;
     m.add_function(wrap_pyfunction!(diagnostics::library_json, m)?)?;
     m.add_function(wrap_pyfunction!(diagnostics::predict, m)?)?;
+    m.add_function(wrap_pyfunction!(gait::forward_gait_states, m)?)?;
+    m.add_function(wrap_pyfunction!(gait::tallest_arch_voltages_of, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

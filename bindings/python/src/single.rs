@@ -2,9 +2,8 @@
 //! `gymnasium.Env`) holds one and adds gymnasium's seeding, spaces and info.
 
 use crate::errors::IntoPyResult;
-use inchworm::env::rollout::rollouts;
-use inchworm::env::single::AnyTask;
-use inchworm::env::{Env, EnvConfig, StepOutcome, Task, TaskKind};
+use inchworm::rl::rollouts;
+use inchworm::rl::{Env, EnvConfig, StepOutcome, TaskKind};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray3, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
@@ -81,6 +80,12 @@ impl NativeEnv {
         space_of(&self.env)
     }
 
+    /// The observation's layout as JSON: a list of fields (name, start, len, unit, low, high,
+    /// description, positions).
+    fn observation_layout_json(&self) -> String {
+        self.env.task().observation_layout().to_json()
+    }
+
     /// Number of action entries.
     fn action_len(&self) -> usize {
         self.env.action_len()
@@ -122,8 +127,8 @@ impl NativeEnv {
     }
 
     /// A snapshot of the environment's state as bytes (see `set_state`).
-    fn get_state<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        PyBytes::new(py, &self.env.snapshot())
+    fn get_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        Ok(PyBytes::new(py, &self.env.snapshot().py()?))
     }
 
     /// Restores a snapshot of an environment of the same task and options; returns the
@@ -163,12 +168,8 @@ impl NativeEnv {
     /// roof), start x, finish x, back-end x, front-end x)` in world metres; `None` for
     /// `TargetShape`.
     fn course(&self) -> Option<CourseView> {
-        let (course, crawler) = match self.env.task() {
-            AnyTask::RoofCrawl(t) => (t.course(), t.crawler()),
-            AnyTask::Gait(t) => (t.course(), t.crawler()),
-            AnyTask::TargetShape(_) => return None,
-        };
-        Some((course.roof.vertices().to_vec(), course.start_x, course.finish_x, crawler.back_x(), crawler.front_x()))
+        let (course, back_x, front_x) = self.env.task().course()?;
+        Some((course.roof.vertices().to_vec(), course.start_x, course.finish_x, back_x, front_x))
     }
 
     /// A copy of this environment, its state included (for branching the simulation).

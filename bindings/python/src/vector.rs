@@ -3,7 +3,7 @@
 
 use crate::errors::IntoPyResult;
 use crate::single::space_of;
-use inchworm::env::{AutoresetMode, Batch, EnvConfig, TaskKind, VecEnv};
+use inchworm::rl::{AutoresetMode, Batch, EnvConfig, TaskKind, VecEnv};
 use numpy::ndarray::{Array2, Array3};
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyIndexError, PyValueError};
@@ -67,6 +67,11 @@ impl NativeVecEnv {
     /// `(low, high, labels)` of one sub-environment's observation box.
     fn observation_space(&self) -> (Vec<f32>, Vec<f32>, Vec<String>) {
         space_of(&self.venv.envs()[0])
+    }
+
+    /// The observation's layout as JSON (see `NativeEnv.observation_layout_json`).
+    fn observation_layout_json(&self) -> String {
+        self.venv.envs()[0].task().observation_layout().to_json()
     }
 
     /// Number of action entries of one sub-environment.

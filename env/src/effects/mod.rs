@@ -13,20 +13,21 @@
 //! `hysteresis`, `creep`, `precurvature`, `segment_stiffness`, `point_mass`, `end_load`,
 //! `large_deflection`, `adhesion`, `ground_shape`, `camera`, `drift`.
 
-pub mod actuator_gain;
-pub mod adhesion;
-pub mod camera;
-pub mod creep;
-pub mod drift;
-pub mod end_load;
-pub mod ground_shape;
-pub mod hysteresis;
-pub mod large_deflection;
-pub mod point_mass;
-pub mod precurvature;
-pub mod segment_stiffness;
-pub mod stack;
-pub mod voltage_nonlinearity;
+pub(crate) mod actuator_gain;
+pub(crate) mod adhesion;
+pub(crate) mod camera;
+pub(crate) mod creep;
+pub(crate) mod drift;
+pub(crate) mod end_load;
+pub(crate) mod ground_shape;
+pub(crate) mod hysteresis;
+pub(crate) mod large_deflection;
+pub(crate) mod point_mass;
+pub(crate) mod precurvature;
+pub(crate) mod segment_stiffness;
+pub(crate) mod spec;
+pub(crate) mod stack;
+pub(crate) mod voltage_nonlinearity;
 
 use crate::beam::ShapeProblem;
 use crate::error::{Error, Result};
@@ -34,6 +35,7 @@ use crate::robot::Robot;
 use std::fmt;
 use std::sync::Arc;
 
+pub use spec::{EffectSpec, ResolvedSpec, SpecValue};
 pub use stack::{AppliedEffect, EffectStack};
 
 /// One parameter of an effect.

@@ -1,7 +1,7 @@
 //! Effects with their parameter values, composed: the voltage effects in order, then the
 //! problem edits, the geometry and the measurement map.
 
-use super::{by_name, Effect, ShotContext};
+use super::{Effect, ShotContext};
 use crate::beam::ShapeProblem;
 use crate::error::{Error, Result};
 use crate::robot::Robot;
@@ -32,29 +32,11 @@ impl AppliedEffect {
         Ok(AppliedEffect { effect, params })
     }
 
-    /// Parses `name:param=value,param=value` (unnamed parameters are 0: absent), e.g.
+    /// Parses an effect spec of the library (`name:param=value,…`, see [`super::spec`]:
+    /// omitted magnitudes are 0, omitted locations plausible), e.g.
     /// `precurvature:kappa0_per_m=0.3` or `actuator_gain:gain_3=-0.15`.
     pub fn parse(spec: &str) -> Result<AppliedEffect> {
-        let (name, rest) = spec.split_once(':').unwrap_or((spec, ""));
-        let effect = by_name(name.trim())?;
-        let info = effect.info();
-        let mut params = vec![0.0; info.params.len()];
-        for item in rest.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-            let (key, value) = item
-                .split_once('=')
-                .ok_or_else(|| Error::invalid(format!("effect '{name}'"), format!("'{item}' is not param=value")))?;
-            let i = info.params.iter().position(|p| p.name == key.trim()).ok_or_else(|| {
-                let names: Vec<&str> = info.params.iter().map(|p| p.name.as_str()).collect();
-                Error::invalid(
-                    format!("effect '{name}'"),
-                    format!("has no parameter '{key}' (it has {})", names.join(", ")),
-                )
-            })?;
-            params[i] = value.trim().parse().map_err(|_| {
-                Error::invalid(format!("effect '{name}' parameter {key}"), format!("'{value}' is not a number"))
-            })?;
-        }
-        AppliedEffect::new(effect, params)
+        spec.parse::<super::EffectSpec>()?.applied(&super::library())
     }
 
     /// The canonical name.
@@ -144,18 +126,6 @@ impl EffectStack {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn parses_effect_specs_and_names_mistakes() {
-        let e = AppliedEffect::parse("precurvature:kappa0_per_m=0.3").unwrap();
-        assert_eq!((e.name(), e.params.clone()), ("precurvature", vec![0.3]));
-        let g = AppliedEffect::parse("actuator_gain:gain_3=-0.15").unwrap();
-        assert_eq!(g.params, vec![0.0, 0.0, -0.15, 0.0, 0.0]);
-        assert!(AppliedEffect::parse("gravity:g=1").unwrap_err().to_string().contains("library"));
-        assert!(AppliedEffect::parse("precurvature:k=1").unwrap_err().to_string().contains("kappa0_per_m"));
-        assert!(AppliedEffect::parse("precurvature:kappa0_per_m=x").unwrap_err().to_string().contains("'x'"));
-        assert!(AppliedEffect::parse("precurvature:kappa0_per_m=NaN").is_err());
-    }
 
     #[test]
     fn every_library_effect_is_neutral_at_zero() {

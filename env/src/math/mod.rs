@@ -1,7 +1,10 @@
 //! Small numerical kernels the model is built on: polynomials on an element and a banded
 //! symmetric solver. Nothing here knows about beams.
 
-pub mod banded;
-pub mod dense;
-pub mod poly;
-pub mod rng;
+pub(crate) mod banded;
+pub(crate) mod dense;
+pub(crate) mod poly;
+pub(crate) mod rng;
+
+pub use banded::BandedMatrix;
+pub use rng::Rng;

@@ -4,6 +4,11 @@
 //! bracketed between the roots of the second derivative and polished by bisection-Newton,
 //! so a minimum inside an element (a penetration, a peak) is never missed by sampling.
 
+/// A coefficient of the second derivative (the quadratic whose roots split the unit interval
+/// for the derivative's roots) below this fraction of the largest is zero: it is solved as the
+/// linear or constant it then is (no root at infinity).
+const NEGLIGIBLE_COEFFICIENT: f64 = 1e-14;
+
 /// A polynomial `c[0] + c[1] t + … + c[4] t⁴` in the local coordinate `t ∈ [0, 1]`.
 #[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Quartic(pub [f64; 5]);
@@ -116,7 +121,7 @@ impl Quartic {
         };
         let scale = a.abs().max(b.abs()).max(cc.abs());
         if scale > 0.0 {
-            if a.abs() > 1e-14 * scale {
+            if a.abs() > NEGLIGIBLE_COEFFICIENT * scale {
                 let disc = b * b - 4.0 * a * cc;
                 if disc >= 0.0 {
                     let sq = disc.sqrt();
@@ -129,7 +134,7 @@ impl Quartic {
                         add_cut(hi, &mut cuts, &mut ncut);
                     }
                 }
-            } else if b.abs() > 1e-14 * scale {
+            } else if b.abs() > NEGLIGIBLE_COEFFICIENT * scale {
                 add_cut(-cc / b, &mut cuts, &mut ncut);
             }
         }

@@ -5,7 +5,9 @@
 //! each a time-ordered list of *shots* (camera frames at held voltages) with the measured
 //! points of the underside profile.
 
-pub mod csv;
+pub(crate) mod csv;
+
+pub use csv::{parse as parse_csv, read_file, write as write_csv};
 
 use serde::{Deserialize, Serialize};
 

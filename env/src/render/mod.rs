@@ -1,6 +1,8 @@
 //! Pictures of the robot: SVG profiles for reports and the CLI, RGB frames for the
 //! environments.
 
+pub(crate) mod chart;
+mod clip;
 pub mod raster;
 pub mod robot_scene;
 pub mod scene;

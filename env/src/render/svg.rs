@@ -9,6 +9,15 @@
 //! widened, and options out of range fall back as documented on [`SvgOptions`]; call
 //! [`SvgOptions::validate`] first to report bad options to a user instead.
 //!
+//! Why this writer is hand-written when the report's charts use plotters
+//! ([`super::chart`]): this picture is a to-scale drawing, not a chart. Its y window follows
+//! from the plot's pixel size and a stated round stretch factor, so the axes cannot widen to
+//! round ends; its roof regions and far-away points are clipped exactly to the plot
+//! ([`super::clip`], plus an SVG `clipPath`), which plotters does not do; coordinates keep
+//! sub-pixel precision where plotters rounds to whole pixels; and marker labels and a
+//! multi-row legend are placed around the data. The tick step is the same 1–2–5 rule, grown
+//! until the labels fit the fixed window.
+//!
 //! ```
 //! use inchworm::render::{scene::Scene, svg::{render_svg, SvgOptions}};
 //! let scene = Scene::new("arch").with_curve("profile", (0..=20).map(|i| (i as f64 * 0.025, 0.001 * i as f64)));
@@ -16,16 +25,15 @@
 //! assert!(svg.starts_with("<svg") && svg.contains("stretched &#215;"));
 //! ```
 
+use super::clip::{clip_polygon, clip_polyline, Rect, P};
 use super::scene::{proper_range, runs, usable, usable_point, Curve, Scene, DEFAULT_CURVE_WIDTH_PX};
 use crate::error::{Error, Result};
-use clip::{clip_polygon, clip_polyline, Rect, P};
 use markup::{esc, fit_text, text_w, Svg, N};
 use std::fmt::Write as _;
 use ticks::{axis_ticks, factor_label, nice_factor, widest, Ticks};
 
 pub use ticks::nice_step;
 
-mod clip;
 mod markup;
 mod ticks;
 

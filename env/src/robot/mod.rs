@@ -1,13 +1,17 @@
 //! The robot: a strip of actuator segments with friction zones and voltage limits, built
 //! from a robot file, and the map from five voltages to the shape problem.
 
-pub mod file;
-pub mod layers;
+pub(crate) mod file;
+pub(crate) mod layers;
 
 use crate::beam::{Cell, Perturbation, Shape, ShapeProblem, ShapeSolver, SolverOptions};
 use crate::error::{Error, Result};
 pub use file::RobotFile;
 pub use layers::{section_properties, Layer, Piezo, SectionProperties};
+
+/// Segment and friction-zone boundaries closer than this (m) to each other or to a beam end
+/// are one breakpoint (a nanometre: round-off of the lengths in the robot file).
+const BREAKPOINT_MERGE: f64 = 1e-9;
 
 /// The robot file of MODEL.md, embedded so the default robot needs no file.
 pub const DEFAULT_ROBOT_TOML: &str = include_str!("../../../scenarios/robots/default.toml");
@@ -141,8 +145,7 @@ impl Robot {
 
     /// Reads a robot file.
     pub fn from_file(path: &std::path::Path) -> Result<Self> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| Error::file(path.display(), format!("cannot read: {e}")))?;
+        let text = crate::error::read_text(path)?;
         Self::from_toml(&text, &path.display().to_string())
     }
 
@@ -192,9 +195,9 @@ impl Robot {
         let mut breakpoints: Vec<f64> = segments.iter().map(|s| s.end).collect();
         breakpoints.push(friction.back_film_end);
         breakpoints.push(friction.front_film_start);
-        breakpoints.retain(|&b| b > 1e-9 && b < length - 1e-9);
+        breakpoints.retain(|&b| b > BREAKPOINT_MERGE && b < length - BREAKPOINT_MERGE);
         breakpoints.sort_by(|a, b| a.total_cmp(b));
-        breakpoints.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        breakpoints.dedup_by(|a, b| (*a - *b).abs() < BREAKPOINT_MERGE);
         breakpoints.push(length);
         Ok(Self {
             name: file.name.clone(),

@@ -38,6 +38,16 @@ const MAX_REFINEMENT: u32 = 10;
 /// needed 23 at most).
 const MAX_SPLITS: usize = 32;
 
+/// Contact motions closer than this (m) are one motion: the anchoring's ties, the switch
+/// test, and which contacts moved with the rigid shift (round-off of `x(s)`, far below the
+/// micrometre of [`SWITCH_TOLERANCE`]).
+const SAME_MOTION: f64 = 1e-9;
+/// A run of loads of one flat contact moves as one atom when the motions of its two ends
+/// agree to this (m): the zone lies flat in both shapes, so its points move together.
+const RIGID_RUN: f64 = 1e-12;
+/// A restored shape belongs to the robot when its length matches to this fraction.
+const LENGTH_MATCH: f64 = 1e-9;
+
 /// Settings of the simulator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CrawlOptions {
@@ -123,6 +133,18 @@ pub struct CycleReport {
     pub worst_loss: Option<f64>,
 }
 
+/// What the simulator has cost since it was made (not part of its state: a restored
+/// simulator keeps counting).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct CrawlCounters {
+    /// Shapes solved (warm, cold or taken from the cycle memory).
+    pub solves: u64,
+    /// Factorisations of the banded system, over every solve.
+    pub factorizations: u64,
+    /// Samples reported (moves committed).
+    pub samples: u64,
+}
+
 /// The dynamic state of a [`Crawler`] (see [`Crawler::state`]).
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct CrawlerState {
@@ -165,6 +187,8 @@ pub struct Crawler {
     spare: Vec<Shape>,
     /// Scratch of [`switch_jump`].
     one_end: Vec<Atom>,
+    /// Solves and samples so far.
+    counters: CrawlCounters,
 }
 
 impl Crawler {
@@ -195,6 +219,7 @@ impl Crawler {
             effects: EffectStack::default(),
             spare: Vec::new(),
             one_end: Vec::new(),
+            counters: CrawlCounters::default(),
         };
         c.reset(back_x, None)?;
         Ok(c)
@@ -218,7 +243,7 @@ impl Crawler {
     pub fn restore(&mut self, state: &CrawlerState) -> Result<()> {
         let n = self.robot.actuator_count();
         let bad_length =
-            |s: &Shape| s.is_solved() && (s.length() - self.robot.length()).abs() > 1e-9 * self.robot.length();
+            |s: &Shape| s.is_solved() && (s.length() - self.robot.length()).abs() > LENGTH_MATCH * self.robot.length();
         let cached = || state.cycle_cache.iter().chain(state.split_cache.iter().flatten());
         if state.voltages.len() != n || cached().any(|(v, _)| v.len() != n && !v.is_empty()) {
             return Err(Error::invalid("crawler state", format!("voltages are not for {n} actuators")));
@@ -258,7 +283,7 @@ impl Crawler {
     }
 
     /// Lets `effects` act on the robot from the next solve on (the caller checks that they
-    /// need nothing the simulator lacks, e.g. with [`crate::env::EffectsOption`]). The
+    /// need nothing the simulator lacks, e.g. with [`crate::rl::EffectsOption`]). The
     /// last cycle's shapes are forgotten: they belong to other physics. Call
     /// [`Crawler::reset`] next for a consistent state.
     pub fn set_effects(&mut self, effects: EffectStack) {
@@ -290,6 +315,11 @@ impl Crawler {
     /// The simulator settings.
     pub fn options(&self) -> &CrawlOptions {
         &self.options
+    }
+
+    /// What the simulator has cost so far (solves, factorisations, samples).
+    pub fn counters(&self) -> CrawlCounters {
+        CrawlCounters { factorizations: self.path.solver().factorizations(), ..self.counters }
     }
 
     /// The current shape.
@@ -423,6 +453,7 @@ impl Crawler {
             ambiguous: step.ambiguous,
             clearance,
         };
+        self.counters.samples += 1;
         on_step(&record, &self.shape);
         Ok(())
     }
@@ -465,7 +496,7 @@ impl Crawler {
     /// the rigid shift), by the largest friction weight.
     fn anchored_zone(&self, shift: f64) -> FrictionZone {
         let mut weights = [0.0; 3];
-        for a in self.atoms.iter().filter(|a| (a.dx + shift).abs() <= 1e-9) {
+        for a in self.atoms.iter().filter(|a| (a.dx + shift).abs() <= SAME_MOTION) {
             let i = match self.robot.friction.zone_at(a.s) {
                 FrictionZone::BackFilm => 0,
                 FrictionZone::Body => 1,
@@ -480,7 +511,7 @@ impl Crawler {
     /// Solves the shape at `v` into `out`, from the current state, and remembers it at
     /// `slot` of the cycle for the next cycle; returns its stamp in the memory.
     fn solve_at(&mut self, v: &[f64], slot: Slot, out: &mut Shape) -> Result<Option<Stamp>> {
-        self.effects.build(&self.robot, v, &mut self.problem)?;
+        self.counters.solves += 1;
         let distance = |a: &[f64]| a.iter().zip(v).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
         let cached = self.memory.get(slot).filter(|(cv, _)| distance(cv) < distance(&self.voltages));
         match cached {
@@ -494,6 +525,8 @@ impl Crawler {
                 return Ok(self.memory.stamp(slot));
             }
             _ => {
+                // The problem is built only here: a shape taken from the memory needs none.
+                self.effects.build(&self.robot, v, &mut self.problem)?;
                 let (robot, effects) = (&self.robot, &self.effects);
                 self.path.solve(
                     &self.problem,
@@ -535,7 +568,7 @@ impl Crawler {
                 let mu = self.robot.friction.mu_at(self.loads[i].s);
                 let dx = |s: f64| new.x_of(s) - old.x_of(s);
                 let (d0, d1) = (dx(self.loads[i].s), dx(self.loads[j - 1].s));
-                if j - i > 2 && (d0 - d1).abs() <= 1e-12 {
+                if j - i > 2 && (d0 - d1).abs() <= RIGID_RUN {
                     let normal: f64 = self.loads[i..j].iter().map(|l| l.normal.max(0.0)).sum();
                     self.atoms.push(Atom { s: self.loads[i].s, weight: 0.5 * mu * normal, dx: d0 });
                 } else {
@@ -550,8 +583,8 @@ impl Crawler {
                 old_atoms = self.atoms.len();
             }
         }
-        let switch = switch_jump(&self.atoms, old_atoms, 1e-9, &mut self.one_end);
-        (anchor(&mut self.atoms, self.options.tie, 1e-9), switch)
+        let switch = switch_jump(&self.atoms, old_atoms, SAME_MOTION, &mut self.one_end);
+        (anchor(&mut self.atoms, self.options.tie, SAME_MOTION), switch)
     }
 }
 

@@ -14,6 +14,13 @@ pub struct Gait {
     pub states: Vec<Vec<f64>>,
 }
 
+/// The five states of the forward gait of arch voltages `v` (see [`Gait::forward`]): the one
+/// definition of that gait.
+pub fn forward_states(v: [f64; 5]) -> [[f64; 5]; 5] {
+    let [v1, v2, v3, v4, v5] = v;
+    [[0.0; 5], [v1, 0.0, 0.0, 0.0, 0.0], [v1, v2, v3, v4, 0.0], [0.0, v2, v3, v4, v5], [0.0, 0.0, 0.0, 0.0, v5]]
+}
+
 /// `name = …`, `states_v = [[…], …]` — a custom gait file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -51,17 +58,25 @@ impl Gait {
     /// Curling actuator 1 lifts the back film so the front anchors; arching pulls the back
     /// forward; swapping the end curls anchors the back; relaxing pushes the front forward.
     pub fn forward(v: &[f64]) -> Result<Self> {
-        let [v1, v2, v3, v4, v5] = five(v)?;
-        Self::custom(
-            "forward",
-            vec![
-                vec![0.0; 5],
-                vec![v1, 0.0, 0.0, 0.0, 0.0],
-                vec![v1, v2, v3, v4, 0.0],
-                vec![0.0, v2, v3, v4, v5],
-                vec![0.0, 0.0, 0.0, 0.0, v5],
-            ],
-        )
+        let states = forward_states(five(v)?);
+        Self::custom("forward", states.iter().map(|s| s.to_vec()).collect())
+    }
+
+    /// Makes this gait the forward gait of `v` in place (no allocation; the hot path of a
+    /// task that sets a new arch every cycle). Errors, leaving the gait as it was, unless it
+    /// is a five-state gait of five actuators and `v` five finite voltages.
+    pub fn set_forward(&mut self, v: &[f64]) -> Result<()> {
+        let v = five(v)?;
+        if self.states.len() != 5 || self.actuators() != 5 {
+            return Err(Error::invalid(format!("gait '{}'", self.name), "is not a five-state gait of 5 actuators"));
+        }
+        for (dst, src) in self.states.iter_mut().zip(forward_states(v)) {
+            dst.copy_from_slice(&src);
+        }
+        if self.name != "forward" {
+            self.name = "forward".into();
+        }
+        Ok(())
     }
 
     /// The backward gait: the forward gait mirrored along the robot (the front end curls
@@ -82,8 +97,7 @@ impl Gait {
 
     /// Reads a gait file (`name`, optional `description`, `states_v`).
     pub fn from_file(path: &std::path::Path) -> Result<Self> {
-        let text =
-            std::fs::read_to_string(path).map_err(|e| Error::file(path.display(), format!("cannot read: {e}")))?;
+        let text = crate::error::read_text(path)?;
         Self::from_toml(&text, &path.display().to_string())
     }
 

@@ -1,11 +1,19 @@
 //! The crawl simulator: gaits as sequences of quasi-static phases, friction anchoring,
 //! roofs and the roof loss of the design paper, procedural courses for training.
 
-pub mod anchoring;
-pub mod clearance;
-pub mod course;
-pub mod crawl;
-pub mod cycle_memory;
-pub mod gait;
-pub mod roof;
-pub mod voltage_path;
+pub(crate) mod anchoring;
+pub(crate) mod clearance;
+pub(crate) mod course;
+pub(crate) mod crawl;
+pub(crate) mod cycle_memory;
+pub(crate) mod gait;
+pub(crate) mod roof;
+pub(crate) mod voltage_path;
+
+pub use clearance::shape_clearance;
+pub use course::{Course, CourseSpec, RoofFamily};
+pub use crawl::{CrawlCounters, CrawlOptions, Crawler, CrawlerState, CycleReport, PhaseReport, StepRecord};
+pub use gait::{forward_states, Gait};
+pub use roof::{
+    Clearance, OpenSpec, PiecewiseSpec, Roof, RoofFile, RoofLoss, RoofSpec, SinusoidalSpec, SlantedSpec, StepSpec,
+};

@@ -332,6 +332,10 @@ impl Roof {
     }
 }
 
+/// Crests and troughs of a sinusoidal roof closer than this fraction of its wavelength to
+/// its ends are the ends (no sliver of a stretch).
+const CREST_MERGE: f64 = 1e-9;
+
 /// Vertices of a sinusoid on `[xs, xe]` on a phase grid of step 2π/32 anchored at the
 /// troughs (phase −π/2), plus the two ends. Arguments are already validated.
 pub(crate) fn sine_vertices(xs: f64, xe: f64, mean: f64, amp: f64, wl: f64, phase: f64) -> Vec<(f64, f64)> {
@@ -341,7 +345,7 @@ pub(crate) fn sine_vertices(xs: f64, xe: f64, mean: f64, amp: f64, wl: f64, phas
     let y = |th: f64| mean + amp * th.sin();
     let k0 = ((theta(xs) + FRAC_PI_2) / dtheta).floor() as i64;
     let k1 = ((theta(xe) + FRAC_PI_2) / dtheta).ceil() as i64;
-    let eps = 1e-9 * wl;
+    let eps = CREST_MERGE * wl;
     let mut out = Vec::with_capacity((k1 - k0 + 3).max(2) as usize);
     out.push((xs, y(theta(xs))));
     for k in k0..=k1 {

@@ -60,6 +60,11 @@ impl PathSolver {
     }
 
     /// The underlying solver.
+    pub fn solver(&self) -> &ShapeSolver {
+        &self.solver
+    }
+
+    /// The underlying solver, to solve with.
     pub fn solver_mut(&mut self) -> &mut ShapeSolver {
         &mut self.solver
     }
@@ -92,8 +97,9 @@ impl PathSolver {
             return Ok(Route::Direct);
         }
         if !has_adhesion(problem) {
-            // The unique solution, found cold for less than walking the path costs.
-            self.solver.solve_cold_into(problem, out)?;
+            // The unique solution, found cold for less than walking the path costs, its
+            // structure stage starting from the current contacts.
+            self.solver.solve_cold_near(problem, start, out)?;
             return Ok(Route::Cold);
         }
         // Along the path in stretches, halving a stretch that fails, doubling after success.

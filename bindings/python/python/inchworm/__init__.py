@@ -12,9 +12,11 @@ for you)::
     env = gym.make("inchworm/RoofCrawl-v0", course="paper_step")
     envs = gym.make_vec("inchworm/RoofCrawl-v0", num_envs=16, vectorization_mode="vector_entry_point")
 
-``inchworm.sb3.VecEnv`` is the stable-baselines3 vector env over the same core, and
+``inchworm.sb3.VecEnv`` is the stable-baselines3 vector env over the same core,
 ``inchworm.Model`` answers batched shape queries (peak heights, profiles) for model-based
-control.
+control, and ``inchworm.forward_gait_states`` / ``inchworm.tallest_arch_voltages_of`` are the
+core's one definition of the forward gait. Every env has ``observation_layout``: the fields
+of its observation (names, indices, units, bounds, sample positions).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from __future__ import annotations
 import gymnasium as gym
 
 try:
-    from inchworm._native import Model, __version__
+    from inchworm._native import Model, __version__, forward_gait_states, tallest_arch_voltages_of
 except ImportError as e:  # pragma: no cover - only without a built extension
     raise ImportError(
         "inchworm's Rust extension (inchworm._native) is not built or not importable: "
@@ -47,7 +49,8 @@ def _register() -> None:
         gym.register(
             id=env_id,
             entry_point=f"inchworm.envs:{task}Env",
-            vector_entry_point=f"inchworm.vector:{task}VectorEnv",
+            # The in-process vector env, or with remote=ENDPOINT a RemoteVectorEnv (inchworm.remote).
+            vector_entry_point=f"inchworm.remote:{task.lower()}_vector_env",
             max_episode_steps=steps,
         )
 
@@ -58,6 +61,8 @@ __all__ = [
     "__version__",
     "ENV_IDS",
     "Model",
+    "forward_gait_states",
+    "tallest_arch_voltages_of",
     "InchwormEnv",
     "RoofCrawlEnv",
     "GaitEnv",

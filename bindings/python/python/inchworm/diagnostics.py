@@ -5,7 +5,7 @@
     train, test = dg.synthesize("data/", effects=["precurvature:kappa0_per_m=0.3"], noise_mm=0.3)
     d = dg.diagnose(train, test)                 # the JSON structure of FORMAT.md, as a dict
     d["selected"], d["ranking"][0]["params"], d["after"]["test_mse_mm2"]
-    dg.plot_errors(d); dg.plot_ranking(d)        # matplotlib helpers
+    dg.plot_errors(d, save="errors.png"); dg.plot_ranking(d, save="ranking.png")  # figures
 
 User-defined effects join the ranking and the refit: subclass :class:`Effect`, declare its
 parameters and implement ``voltages`` (the voltages the actuators feel, per session) and/or
@@ -88,19 +88,21 @@ def diagnose(
     """Diagnoses the measurement CSV ``train`` (held-out ``test`` confirms the selection).
 
     ``add`` forces effects in (names, or ``name:param=value`` starting values, also of
-    ``extra_effects``); ``effects`` restricts the library's candidates; ``report`` writes the
-    HTML report into that directory. Returns the diagnosis (FORMAT.md's JSON) as a dict."""
+    ``extra_effects``; an omitted magnitude starts at 0, an omitted location at its plausible
+    value, a written value, 0 included, is kept); they are refit and reported in ``fitted``
+    with ``"forced": True``. ``effects`` restricts the library's candidates; ``report`` writes
+    the HTML report into that directory. Returns the diagnosis (FORMAT.md's JSON) as a dict."""
     for e in extra_effects:
         if not isinstance(e, Effect):
             raise TypeError(f"extra_effects must be inchworm.diagnostics.Effect instances, got {type(e).__name__}")
     text = _native.diagnose_json(
         _path(train),
-        None if test is None else _path(test),
-        None if robot is None else _path(robot),
-        list(add),
-        None if effects is None else list(effects),
-        list(extra_effects),
-        None if report is None else _path(report),
+        test=None if test is None else _path(test),
+        robot=None if robot is None else _path(robot),
+        add=list(add),
+        effects=None if effects is None else list(effects),
+        extra=list(extra_effects),
+        report=None if report is None else _path(report),
     )
     return json.loads(text)
 
@@ -120,8 +122,14 @@ def synthesize(
     ``effects`` (``"name:param=value,.."``, names of the library or of ``extra_effects``) into
     ``out``; returns their paths."""
     return _native.synthesize(
-        _path(out), list(effects), float(noise_mm), int(shots), int(points), int(seed),
-        None if robot is None else _path(robot), list(extra_effects),
+        _path(out),
+        effects=list(effects),
+        noise_mm=float(noise_mm),
+        shots=int(shots),
+        points=int(points),
+        seed=int(seed),
+        robot=None if robot is None else _path(robot),
+        extra=list(extra_effects),
     )
 
 
@@ -138,33 +146,76 @@ def predict(path: Any, effects: Sequence[str] = (), *, robot: Any = None) -> dic
     return {"x_mm": 1e3 * x, "y_mm": 1e3 * y, "model_mm": 1e3 * m, "shot": shot}
 
 
-def plot_errors(d: dict, ax=None):
-    """Before/after bars (train and held-out MSE) with the noise-floor line."""
+def _figure(ax, size):
+    """``(figure, axes)``: a new figure of ``size`` inches, or the figure of ``ax``."""
     import matplotlib.pyplot as plt
 
-    ax = ax or plt.gca()
-    labels, values = ["base", "base+α", "after", "after+α"], [
-        d["base"]["train_mse_mm2"], d["lms"]["base_plus_lms"]["train_mse_mm2"],
-        d["after"]["train_mse_mm2"], d["lms"]["after_plus_lms"]["train_mse_mm2"],
+    if ax is not None:
+        return ax.figure, ax
+    fig, ax = plt.subplots(figsize=size, layout="constrained")
+    return fig, ax
+
+
+def _finish(fig, save: Any):
+    """Saves ``fig`` to ``save`` (a path, any format matplotlib knows) if given; returns it."""
+    if save is not None:
+        fig.savefig(_path(save), dpi=120)
+    return fig
+
+
+def plot_errors(d: dict, ax=None, save: Any = None):
+    """The mean squared errors of the base model and of the model with the selected effects
+    (train, with the background calibration α, and held-out), against the noise floor.
+
+    One row per model on a log axis, the value written beside each dot. Draws on ``ax`` if
+    given, else on a new figure; saves it to ``save`` (a path) if given. Returns the figure
+    (in a script, ``fig.savefig(...)`` or ``save=`` writes it; ``plt.show()`` shows it)."""
+    rows = [
+        ("base", d["base"]["train_mse_mm2"]),
+        ("base + α", d["lms"]["base_plus_lms"]["train_mse_mm2"]),
+        ("after", d["after"]["train_mse_mm2"]),
+        ("after + α", d["lms"]["after_plus_lms"]["train_mse_mm2"]),
     ]
-    if d["base"].get("test_mse_mm2") is not None:
-        labels += ["base (held-out)", "after (held-out)"]
-        values += [d["base"]["test_mse_mm2"], d["after"]["test_mse_mm2"]]
-    ax.bar(labels, values, color="#4a7ab0")
-    ax.axhline(d["noise_floor_mm2"], color="#c33", ls="--", label="noise floor")
-    ax.set_ylabel("MSE (mm²)")
-    ax.legend()
-    return ax
+    if d["base"].get("test_mse_mm2") is not None and d["after"].get("test_mse_mm2") is not None:
+        rows += [("base, held-out", d["base"]["test_mse_mm2"]), ("after, held-out", d["after"]["test_mse_mm2"])]
+    fig, ax = _figure(ax, (6.4, 3.6))
+    y = list(range(len(rows)))[::-1]
+    colors = ["#999999" if name.startswith("base") else "#0072B2" for name, _ in rows]
+    values = [v for _, v in rows]
+    ax.scatter(values, y, c=colors, s=40, zorder=3)
+    for v, yy in zip(values, y):
+        ax.annotate(f"{v:.3g}", (v, yy), xytext=(7, 0), textcoords="offset points", va="center", fontsize=9)
+    floor = d["noise_floor_mm2"]
+    ax.axvline(floor, color="#cc3333", ls="--", lw=1.2, label=f"noise floor {floor:.3g} mm²")
+    ax.set_xscale("log")
+    ax.set_yticks(y, [name for name, _ in rows])
+    ax.set_ylim(-0.6, len(rows) - 0.4)
+    # Room for the value labels right of the largest dot.
+    lo, hi = min(values + [floor]), max(values + [floor])
+    ax.set_xlim(lo / 1.6, hi * 3.0)
+    ax.set_xlabel("mean squared error (mm², log scale)")
+    ax.set_title("Model error against the noise floor (α: linear background calibration)", fontsize=10)
+    ax.grid(axis="x", which="both", alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    return _finish(fig, save)
 
 
-def plot_ranking(d: dict, ax=None):
-    """ΔBIC of the ranked candidates (more negative is stronger evidence; −10 the threshold)."""
-    import matplotlib.pyplot as plt
+def plot_ranking(d: dict, ax=None, save: Any = None):
+    """ΔBIC of the ranked candidate effects (more negative is stronger evidence; the dashed
+    line is the selection threshold −10), strongest at the top.
 
-    ax = ax or plt.gca()
-    names = [r["effect"] for r in d["ranking"]]
-    ax.barh(names[::-1], [r["delta_bic"] for r in d["ranking"]][::-1], color="#4a7ab0")
-    ax.axvline(-10, color="#c33", ls="--", label="ΔBIC = −10")
-    ax.set_xlabel("ΔBIC")
-    ax.legend()
-    return ax
+    Draws on ``ax`` if given, else on a new figure; saves it to ``save`` (a path) if given.
+    Returns the figure."""
+    ranking = d["ranking"]
+    fig, ax = _figure(ax, (6.4, 0.8 + 0.35 * max(len(ranking), 1)))
+    names = [r["effect"] for r in ranking][::-1]
+    values = [r["delta_bic"] for r in ranking][::-1]
+    colors = ["#0072B2" if r["effect"] in d.get("selected", []) else "#999999" for r in ranking][::-1]
+    ax.barh(names, values, color=colors)
+    ax.axvline(-10, color="#cc3333", ls="--", lw=1.2, label="selection threshold ΔBIC = −10")
+    ax.axvline(0, color="#444444", lw=0.8)
+    ax.set_xlabel("ΔBIC (negative: the effect explains the data better)")
+    ax.set_title("Ranked candidate effects (blue: selected)", fontsize=10)
+    ax.grid(axis="x", alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    return _finish(fig, save)

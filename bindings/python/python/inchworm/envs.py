@@ -7,6 +7,7 @@ options are the task's (see each class); unknown or inapplicable ones raise ``Va
 
 from __future__ import annotations
 
+import json
 from typing import Any, Optional
 
 import gymnasium as gym
@@ -67,6 +68,10 @@ class InchwormEnv(gym.Env):
         self.observation_space = observation_box(low, high)
         #: What each observation entry is, e.g. ``"safety_line_cm[3]"``.
         self.observation_labels: list[str] = labels
+        #: The observation's fields in order (name, start, len, unit, low, high, description,
+        #: positions: where each entry samples, ``{"floor_x": [...]}`` m from the back end or
+        #: ``{"arc_length": [...]}`` m along the strip); the one description of the layout.
+        self.observation_layout: list[dict] = json.loads(self._native.observation_layout_json())
         n = self._native.action_len()
         self.action_space = spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
         #: The voltages (V) that actions −1 and +1 map to (0 is 0 V).

@@ -18,6 +18,7 @@ For evaluation, load the normalisation with ``VecNormalize.load(path, venv)`` an
 
 from __future__ import annotations
 
+import json
 from typing import Any, Optional, Sequence, Union
 
 import numpy as np
@@ -46,7 +47,9 @@ class VecEnv(_SB3VecEnv):
 
     ``max_episode_steps`` defaults to the registered limit (None for no limit); ``seed`` seeds
     sub-env i with ``seed + i`` at the first reset; ``num_threads`` sets the simulator's worker
-    threads (default: one per core); other keyword options are the task's.
+    threads (default: one per core); ``remote="tcp/HOST:7447"`` runs the environments on an
+    ``inchworm-serve`` server instead (see ``inchworm.remote.open_sb3_group``); other keyword
+    options are the task's.
     """
 
     def __init__(
@@ -58,6 +61,7 @@ class VecEnv(_SB3VecEnv):
         seed: Optional[int] = None,
         num_threads: Optional[int] = None,
         render_mode: Optional[str] = None,
+        remote: Any = None,
         **options: Any,
     ) -> None:
         name, default_steps = _task_of(task)
@@ -67,8 +71,15 @@ class VecEnv(_SB3VecEnv):
         self.task = name
         self.max_episode_steps = steps
         self.render_mode = render_mode
-        self._native = NativeVecEnv(name, options_json(options), int(num_envs), "SameStep", steps, num_threads)
+        if remote is None:
+            self._native = NativeVecEnv(name, options_json(options), int(num_envs), "SameStep", steps, num_threads)
+        else:  # environments on inchworm servers: an endpoint, or a dict of remote settings
+            from inchworm.remote import open_sb3_group
+
+            self._native = open_sb3_group(remote, name, options_json(options), int(num_envs), steps)
         low, high, self.observation_labels = self._native.observation_space()
+        #: The observation's fields in order (see ``inchworm.envs.RoofCrawlEnv.observation_layout``).
+        self.observation_layout: list[dict] = json.loads(self._native.observation_layout_json())
         action_space = spaces.Box(-1.0, 1.0, (self._native.action_len(),), dtype=np.float32)
         self._actions: Optional[np.ndarray] = None
         super().__init__(int(num_envs), observation_box(low, high), action_space)
@@ -106,7 +117,9 @@ class VecEnv(_SB3VecEnv):
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:
-        """Nothing to release."""
+        """Closes remote groups (nothing to release in-process)."""
+        if hasattr(self._native, "close"):
+            self._native.close()
 
     def get_images(self) -> Sequence[Optional[np.ndarray]]:
         """One ``(H, W, 3)`` uint8 frame per sub-environment (for ``VecVideoRecorder``)."""

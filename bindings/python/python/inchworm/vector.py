@@ -12,6 +12,7 @@ carries ``final_obs``/``final_info`` with their masks, as ``SyncVectorEnv`` does
 
 from __future__ import annotations
 
+import json
 from typing import Any, Optional, Sequence, Union
 
 import gymnasium as gym
@@ -84,8 +85,14 @@ class InchwormVectorEnv(gym.vector.VectorEnv):
             raise ValueError(f"render_mode must be 'rgb_array' or None, got {render_mode!r}")
         if max_episode_steps is not None and max_episode_steps < 0:
             max_episode_steps = None  # gymnasium's -1: no limit
-        self._native = NativeVecEnv(self.task, options_json(options), int(num_envs), _MODE_NAMES[mode], max_episode_steps, num_threads)
-        self.num_envs = int(num_envs)
+        native = NativeVecEnv(self.task, options_json(options), int(num_envs), _MODE_NAMES[mode], max_episode_steps, num_threads)
+        self._adopt(native, max_episode_steps, mode, render_mode, info)
+
+    def _adopt(self, native: Any, max_episode_steps: Optional[int], mode: AutoresetMode, render_mode: Optional[str], info: bool) -> None:
+        """Takes ``native`` (a ``NativeVecEnv``, or anything with its interface, such as the
+        remote groups of ``inchworm.remote``) as the sub-environments: spaces and metadata."""
+        self._native = native
+        self.num_envs = int(native.num_envs)
         self.render_mode = render_mode
         self.max_episode_steps = max_episode_steps
         self.metadata = {"render_modes": ["rgb_array"], "render_fps": InchwormEnv.metadata["render_fps"], "autoreset_mode": mode}
@@ -96,6 +103,10 @@ class InchwormVectorEnv(gym.vector.VectorEnv):
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         #: What each observation entry is.
         self.observation_labels: list[str] = labels
+        #: The observation's fields in order (name, start, len, unit, low, high, description,
+        #: positions: where each entry samples, ``{"floor_x": [...]}`` m from the back end or
+        #: ``{"arc_length": [...]}`` m along the strip); the one description of the layout.
+        self.observation_layout: list[dict] = json.loads(self._native.observation_layout_json())
         self._info = bool(info)
         self._mode = mode
 

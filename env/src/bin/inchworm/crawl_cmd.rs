@@ -5,10 +5,10 @@ use inchworm::beam::Shape;
 use inchworm::render::robot_scene;
 use inchworm::render::scene::{Curve, Scene};
 use inchworm::render::svg::{render_svg, SvgOptions};
-use inchworm::report::CycleSummary;
-use inchworm::sim::crawl::{CrawlOptions, Crawler};
-use inchworm::sim::gait::Gait;
-use inchworm::sim::roof::{Roof, RoofLoss};
+use inchworm::sim::Gait;
+use inchworm::sim::{CrawlOptions, Crawler, StepRecord};
+use inchworm::sim::{Roof, RoofLoss};
+use inchworm::summary::CycleSummary;
 use inchworm::{Error, Result};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
@@ -28,7 +28,8 @@ pub struct CrawlArgs {
     /// Peak voltages V1,…,V5 of the built-in gaits (volts; negative arches).
     #[arg(long, value_name = "V1,..,V5", value_parser = parse_voltages, allow_hyphen_values = true)]
     voltages: Option<crate::VoltageList>,
-    /// `forward`, `backward`, or a gait file (TOML with `name` and `states_v`).
+    /// `forward`, `backward`, or a gait file (TOML with `name` and `states_v`: docs/files.md,
+    /// e.g. scenarios/gaits/forward_at_limits.toml).
     #[arg(long, default_value = "forward", value_name = "forward|backward|FILE")]
     gait: String,
     /// Number of gait cycles.
@@ -72,79 +73,32 @@ struct CrawlJson {
 
 /// Runs the subcommand.
 pub fn run(a: CrawlArgs) -> Result<()> {
-    let robot = a.common.robot()?;
-    let voltages = a.voltages.as_ref().map(|v| v.0.clone());
-    let gait = match (a.gait.as_str(), &voltages) {
-        ("forward", Some(v)) => Gait::forward(v)?,
-        ("backward", Some(v)) => Gait::backward(v)?,
-        ("forward" | "backward", None) => {
-            return Err(Error::invalid("--voltages", "the built-in gaits need the five peak voltages"))
-        }
-        (file, _) => Gait::from_file(std::path::Path::new(file))?,
-    };
-    for state in &gait.states {
-        robot.check_voltages(state)?;
-    }
-    if let Some(v) = &voltages {
-        warn_limits(&robot, v);
-    }
+    // Every check before the first warning: a command that fails says only why.
     if a.cycles == 0 {
         return Err(Error::invalid("--cycles", "must be at least 1"));
     }
     crate::warn_if_nonfinite(a.start_x_cm, "--start-x-cm")?;
+    let robot = a.common.robot()?;
+    let gait = gait_of(&a)?;
+    for state in &gait.states {
+        robot.check_voltages(state)?;
+    }
     let roof = match &a.roof {
         Some(p) => Some(Roof::from_file(p)?),
         None => None,
     };
     let loss = RoofLoss::new(a.margin_mm * 1e-3, RoofLoss::default().collision_constant)?;
-    let options = CrawlOptions { substeps: a.substeps, ..CrawlOptions::default() };
+    let options =
+        CrawlOptions { substeps: a.substeps, tie: CrawlOptions::default().tie, solver: crate::solver_options() };
     let mut crawler = Crawler::new(robot.clone(), options, a.start_x_cm / 100.0)?;
-    let picked: Vec<usize> = if a.svg_cycles.is_empty() { vec![1, a.cycles] } else { a.svg_cycles.clone() };
-    let mut profiles: Vec<(usize, Arched)> = Vec::new();
-    let mut csv = String::from("cycle,phase,substep,fraction");
-    for i in 0..robot.actuator_count() {
-        csv.push_str(&format!(",v{}", i + 1));
+    if let Some(v) = &a.voltages {
+        warn_limits(&robot, &v.0);
     }
-    csv.push_str(",back_x_cm,front_x_cm,shift_cm,anchored,ambiguous,delta_max_cm\n");
-    let bar = if a.cycles >= 20 { ProgressBar::new(a.cycles as u64) } else { ProgressBar::hidden() };
-    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} cycles {eta}").expect("valid template"));
-    let mut details = Vec::new();
-    for cycle in 1..=a.cycles {
-        let mut best: Option<Arched> = None;
-        let want = picked.contains(&cycle);
-        let report = crawler.run_cycle(&gait, roof.as_ref().map(|r| (r, &loss)), |rec, shape| {
-            csv.push_str(&format!("{cycle},{},{},{}", rec.phase + 1, rec.substep, rec.fraction));
-            for v in &rec.voltages {
-                csv.push_str(&format!(",{v}"));
-            }
-            let dy = rec.clearance.map(|c| c.delta_max).filter(|d| d.is_finite());
-            csv.push_str(&format!(
-                ",{:.6},{:.6},{:.6},{},{},{}\n",
-                rec.back_x * 100.0,
-                rec.front_x * 100.0,
-                rec.shift * 100.0,
-                rec.anchored.name(),
-                rec.ambiguous,
-                dy.map(|d| format!("{:.6}", d * 100.0)).unwrap_or_default()
-            ));
-            if want {
-                let peak = shape.peak().0;
-                if best.as_ref().is_none_or(|b| peak > b.peak) {
-                    let points = robot_scene::profile(shape, rec.back_x);
-                    best = Some(Arched { peak, points, shape: shape.clone(), back_x: rec.back_x });
-                }
-            }
-        })?;
-        if let Some(arched) = best {
-            profiles.push((cycle, arched));
-        }
-        details.push(CycleSummary::of(cycle, &report));
-        bar.inc(1);
-    }
-    bar.finish_and_clear();
+    let rollout = roll(&a, &mut crawler, &gait, roof.as_ref().map(|r| (r, &loss)))?;
     if let Some(path) = &a.common.csv {
-        write_file(path, &csv)?;
+        write_file(path, &rollout.csv)?;
     }
+    let details = rollout.details;
     let total: f64 = details.iter().map(|d| d.displacement_cm).sum();
     let min_clearance = details.iter().filter_map(|d| d.min_clearance_cm).reduce(f64::min);
     let summary = CrawlJson {
@@ -163,33 +117,149 @@ pub fn run(a: CrawlArgs) -> Result<()> {
         cycle_details: details,
     };
     if let Some(path) = &a.common.svg {
-        let mut scene =
-            Scene::new(format!("{} gait, {} cycle(s), most arched profile of the chosen cycles", gait.name, a.cycles))
-                .with_note(format!(
-                    "displacement {:.4} cm/cycle (last), total {:.3} cm; robot '{}'",
-                    summary.displacement_per_cycle_cm.last().copied().unwrap_or(0.0),
-                    total,
-                    robot.name
-                ));
-        if let Some(r) = &roof {
-            scene = robot_scene::with_roof(scene, r, loss.margin);
-        }
-        for (cycle, p) in &profiles {
-            let label = format!("cycle {cycle} (peak {:.2} mm)", p.peak * 1000.0);
-            scene = scene.with_styled_curve(Curve::new(label, p.points.clone()));
-            scene = robot_scene::with_contacts(scene, &p.shape, p.back_x);
-        }
-        write_file(path, &render_svg(&scene, &SvgOptions::default()))?;
+        let picture =
+            Picture { gait: &gait, cycles: a.cycles, robot: &robot.name, roof: roof.as_ref(), margin: loss.margin };
+        write_file(path, &picture.svg(&summary, &rollout.profiles))?;
     }
     if a.common.json {
         outln!("{}", serde_json::to_string_pretty(&summary).expect("summary serialises"));
         return Ok(());
     }
+    print_report(&summary);
+    Ok(())
+}
+
+/// The gait of `--gait`: a built-in one at `--voltages`, or a gait file.
+fn gait_of(a: &CrawlArgs) -> Result<Gait> {
+    match (a.gait.as_str(), &a.voltages) {
+        ("forward", Some(v)) => Gait::forward(&v.0),
+        ("backward", Some(v)) => Gait::backward(&v.0),
+        ("forward" | "backward", None) => {
+            Err(Error::invalid("--voltages", "the built-in gaits need the five peak voltages"))
+        }
+        (file, _) => Gait::from_file(std::path::Path::new(file)).map_err(|e| match e {
+            Error::Io { ref source, .. } if source.kind() == std::io::ErrorKind::NotFound => Error::invalid(
+                "--gait",
+                format!(
+                    "'{file}' is not `forward`, `backward` or a gait file ({e}); gait files are described in \
+                     docs/files.md, e.g. scenarios/gaits/forward_at_limits.toml"
+                ),
+            ),
+            e => e,
+        }),
+    }
+}
+
+/// What the cycles of a crawl recorded.
+struct Rollout {
+    /// The CSV table of every sub-step.
+    csv: String,
+    /// The most arched profile of each cycle picked for the picture.
+    profiles: Vec<(usize, Arched)>,
+    /// The summary of every cycle.
+    details: Vec<CycleSummary>,
+}
+
+/// Runs the `--cycles` cycles of `gait` (under `roof`), recording every sub-step.
+fn roll(a: &CrawlArgs, crawler: &mut Crawler, gait: &Gait, roof: Option<(&Roof, &RoofLoss)>) -> Result<Rollout> {
+    let picked: Vec<usize> = if a.svg_cycles.is_empty() { vec![1, a.cycles] } else { a.svg_cycles.clone() };
+    let mut out =
+        Rollout { csv: csv_header(crawler.robot().actuator_count()), profiles: Vec::new(), details: Vec::new() };
+    let bar = if a.cycles >= 20 { ProgressBar::new(a.cycles as u64) } else { ProgressBar::hidden() };
+    bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} cycles {eta}").expect("valid template"));
+    for cycle in 1..=a.cycles {
+        let mut best: Option<Arched> = None;
+        let want = picked.contains(&cycle);
+        let report = crawler.run_cycle(gait, roof, |rec, shape| {
+            push_csv_row(&mut out.csv, cycle, rec);
+            if want {
+                let peak = shape.peak().0;
+                if best.as_ref().is_none_or(|b| peak > b.peak) {
+                    let points = robot_scene::profile(shape, rec.back_x);
+                    best = Some(Arched { peak, points, shape: shape.clone(), back_x: rec.back_x });
+                }
+            }
+        })?;
+        if let Some(arched) = best {
+            out.profiles.push((cycle, arched));
+        }
+        out.details.push(CycleSummary::of(cycle, &report));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    Ok(out)
+}
+
+/// The CSV header for a robot of `actuators` actuators.
+fn csv_header(actuators: usize) -> String {
+    let mut csv = String::from("cycle,phase,substep,fraction");
+    for i in 0..actuators {
+        csv.push_str(&format!(",v{}", i + 1));
+    }
+    csv.push_str(",back_x_cm,front_x_cm,shift_cm,anchored,ambiguous,delta_max_cm\n");
+    csv
+}
+
+/// Appends the CSV row of sub-step `rec` of `cycle`.
+fn push_csv_row(csv: &mut String, cycle: usize, rec: &StepRecord) {
+    csv.push_str(&format!("{cycle},{},{},{}", rec.phase + 1, rec.substep, rec.fraction));
+    for v in &rec.voltages {
+        csv.push_str(&format!(",{v}"));
+    }
+    let dy = rec.clearance.map(|c| c.delta_max).filter(|d| d.is_finite());
+    csv.push_str(&format!(
+        ",{:.6},{:.6},{:.6},{},{},{}\n",
+        rec.back_x * 100.0,
+        rec.front_x * 100.0,
+        rec.shift * 100.0,
+        rec.anchored.name(),
+        rec.ambiguous,
+        dy.map(|d| format!("{:.6}", d * 100.0)).unwrap_or_default()
+    ));
+}
+
+/// What the SVG picture shows besides the profiles.
+struct Picture<'a> {
+    gait: &'a Gait,
+    cycles: usize,
+    robot: &'a str,
+    roof: Option<&'a Roof>,
+    /// The roof's safety margin (m).
+    margin: f64,
+}
+
+impl Picture<'_> {
+    /// The picture of the most arched `profiles` under the roof, as SVG.
+    fn svg(&self, summary: &CrawlJson, profiles: &[(usize, Arched)]) -> String {
+        let mut scene = Scene::new(format!(
+            "{} gait, {} cycle(s), most arched profile of the chosen cycles",
+            self.gait.name, self.cycles
+        ))
+        .with_note(format!(
+            "displacement {:.4} cm/cycle (last), total {:.3} cm; robot '{}'",
+            summary.displacement_per_cycle_cm.last().copied().unwrap_or(0.0),
+            summary.total_displacement_cm,
+            self.robot
+        ));
+        if let Some(r) = self.roof {
+            scene = robot_scene::with_roof(scene, r, self.margin);
+        }
+        for (cycle, p) in profiles {
+            let label = format!("cycle {cycle} (peak {:.2} mm)", p.peak * 1000.0);
+            scene = scene.with_styled_curve(Curve::new(label, p.points.clone()));
+            scene = robot_scene::with_contacts(scene, &p.shape, p.back_x);
+        }
+        render_svg(&scene, &SvgOptions::default())
+    }
+}
+
+/// The text report: one line per cycle and the total.
+fn print_report(summary: &CrawlJson) {
     outln!(
         "robot {} · gait {} · {} sub-steps per phase{}",
         summary.robot,
         summary.gait,
-        a.substeps,
+        summary.substeps,
         summary.roof.as_ref().map(|r| format!(" · roof {r}")).unwrap_or_default()
     );
     for d in &summary.cycle_details {
@@ -211,9 +281,8 @@ pub fn run(a: CrawlArgs) -> Result<()> {
     }
     outln!(
         "total {:+.4} cm; back end at {:.4} cm, front end at {:.4} cm",
-        total,
+        summary.total_displacement_cm,
         summary.back_x_cm,
         summary.front_x_cm
     );
-    Ok(())
 }

@@ -1,11 +1,11 @@
 //! `inchworm shape`: solve one shape and report it.
 
 use crate::{parse_voltages, warn_limits, write_file, Common};
-use inchworm::beam::{ShapeSolver, SolverOptions};
+use inchworm::beam::ShapeSolver;
 use inchworm::render::robot_scene;
 use inchworm::render::scene::Scene;
 use inchworm::render::svg::{render_svg, SvgOptions};
-use inchworm::report::ShapeSummary;
+use inchworm::summary::ShapeSummary;
 use inchworm::Result;
 
 /// Arguments of `inchworm shape`.
@@ -24,7 +24,7 @@ pub fn run(a: ShapeArgs) -> Result<()> {
     let v = a.voltages.0;
     robot.check_voltages(&v)?;
     warn_limits(&robot, &v);
-    let mut solver = ShapeSolver::new(SolverOptions::default())?;
+    let mut solver = ShapeSolver::new(crate::solver_options())?;
     let shape = solver.solve(&robot.problem(&v)?)?;
     let summary = ShapeSummary::of(&shape, &robot, &v);
     if let Some(path) = &a.common.csv {

@@ -1,10 +1,7 @@
-//! Frame-level tests: sizes, where things land, robustness to bad input, determinism, plus
-//! (ignored) a timing loop and a demo picture.
+//! Frame-level tests: sizes, where things land, coverage and widths, robustness to bad
+//! input, determinism, plus (ignored) demo pictures. Colours are compared within 2 levels per
+//! channel: anti-aliasing may round a fully covered pixel's blend by one.
 
-use super::canvas::Canvas;
-use super::color::Rgb;
-use super::fill::fill_polygon;
-use super::stroke::{stroke, Pen};
 use super::*;
 use crate::render::scene::Curve;
 use std::f64::consts::PI;
@@ -17,6 +14,18 @@ const SAND: [u8; 3] = [0xEA, 0xE3, 0xD2];
 fn at(frame: &[u8], view: &RasterView, col: usize, row: usize) -> [u8; 3] {
     let i = (row * view.width as usize + col) * 3;
     [frame[i], frame[i + 1], frame[i + 2]]
+}
+
+/// `a` and `b` differ by at most 2 in every channel.
+fn near(a: [u8; 3], b: [u8; 3]) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.abs_diff(y) <= 2)
+}
+
+/// Asserts that pixel `(col, row)` is `want` (within 2 levels).
+#[track_caller]
+fn assert_px(frame: &[u8], view: &RasterView, (col, row): (usize, usize), want: [u8; 3]) {
+    let got = at(frame, view, col, row);
+    assert!(near(got, want), "pixel ({col}, {row}) is {got:?}, want {want:?}");
 }
 
 fn render(scene: &Scene, options: &RasterOptions) -> (Vec<u8>, RasterView) {
@@ -75,8 +84,8 @@ fn nothing_drawn_is_background() {
     assert!(frame.iter().all(|&b| b == 255));
     // The default empty scene has only the ground (and the scale bar on it).
     let (frame, view) = render(&Scene::new(""), &RasterOptions::default());
-    assert_eq!(at(&frame, &view, 200, 5), WHITE);
-    assert_eq!(at(&frame, &view, 200, 239), SAND);
+    assert_px(&frame, &view, (200, 5), WHITE);
+    assert_px(&frame, &view, (200, 239), SAND);
     let row = view.py(0.0);
     assert!(row > 150.0 && row < 239.0, "{row}");
 }
@@ -87,15 +96,15 @@ fn a_horizontal_curve_colours_its_rows() {
     let (frame, view) = render(&scene, &plain());
     assert_eq!(view.py(0.01), 100.0);
     for col in [10, 200, 390] {
-        assert_eq!(at(&frame, &view, col, 99), BLUE, "col {col}");
-        assert_eq!(at(&frame, &view, col, 100), BLUE, "col {col}");
-        assert_eq!(at(&frame, &view, col, 98), WHITE, "col {col}");
-        assert_eq!(at(&frame, &view, col, 101), WHITE, "col {col}");
+        assert_px(&frame, &view, (col, 99), BLUE);
+        assert_px(&frame, &view, (col, 100), BLUE);
+        assert_px(&frame, &view, (col, 98), WHITE);
+        assert_px(&frame, &view, (col, 101), WHITE);
     }
     // Half a pixel lower: three rows, the outer ones half covered.
     let scene = Scene::new("").with_ground(f64::NAN).with_curve("flat", [(0.0, 0.00995), (1.0, 0.00995)]);
     let (frame, view) = render(&scene, &plain());
-    assert_eq!(at(&frame, &view, 200, 100), BLUE);
+    assert_px(&frame, &view, (200, 100), BLUE);
     for row in [99, 101] {
         let p = at(&frame, &view, 200, row);
         assert!(p[0] > 100 && p[0] < 160, "row {row}: {p:?}");
@@ -108,10 +117,10 @@ fn roof_is_dark_above_its_line_only_within_its_span() {
     let (frame, view) = render(&scene, &plain());
     assert_eq!(view.py(0.012), 80.0);
     for (col, row, want) in [(200, 0, ROOF), (200, 40, ROOF), (200, 77, ROOF), (200, 83, WHITE), (200, 150, WHITE)] {
-        assert_eq!(at(&frame, &view, col, row), want, "({col}, {row})");
+        assert_px(&frame, &view, (col, row), want);
     }
     for col in [40, 75, 325, 399] {
-        assert_eq!(at(&frame, &view, col, 40), WHITE, "col {col}");
+        assert_px(&frame, &view, (col, 40), WHITE);
     }
 }
 
@@ -123,11 +132,11 @@ fn a_vertical_roof_step_is_respected() {
     let near = |a: f64, b: f64| (a - b).abs() < 1e-9;
     assert!(near(view.py(0.014), 60.0) && near(view.py(0.009), 110.0) && near(view.px(0.5), 200.0));
     for row in [65, 85, 105] {
-        assert_eq!(at(&frame, &view, 196, row), WHITE, "left of the step, row {row}");
-        assert_eq!(at(&frame, &view, 203, row), ROOF, "right of the step, row {row}");
+        assert_px(&frame, &view, (196, row), WHITE);
+        assert_px(&frame, &view, (203, row), ROOF);
     }
-    assert_eq!(at(&frame, &view, 100, 55), ROOF);
-    assert_eq!(at(&frame, &view, 300, 115), WHITE);
+    assert_px(&frame, &view, (100, 55), ROOF);
+    assert_px(&frame, &view, (300, 115), WHITE);
 }
 
 #[test]
@@ -135,7 +144,7 @@ fn safety_line_is_dashed_orange() {
     let scene = Scene::new("").with_ground(f64::NAN).with_safety_line([(0.0, 0.01), (1.0, 0.01)]);
     let (frame, view) = render(&scene, &plain());
     // 1.5 px wide around the line between rows 99 and 100: three quarters of each row.
-    let orange = (0..400).filter(|&c| at(&frame, &view, c, 100) == [0xEC, 0xB7, 0x40]).count();
+    let orange = (0..400).filter(|&c| near(at(&frame, &view, c, 100), [0xEC, 0xB7, 0x40])).count();
     let white = (0..400).filter(|&c| at(&frame, &view, c, 100) == WHITE).count();
     assert!(orange > 200 && white > 60, "{orange} orange, {white} white");
 }
@@ -145,21 +154,21 @@ fn fills_markers_and_colours() {
     let curve = Curve::new("c", [(0.0, 0.01), (1.0, 0.01)]).with_color("#D55E00").filled();
     let scene = Scene::new("").with_styled_curve(curve).with_marker(0.5, 0.005, "m");
     let (frame, view) = render(&scene, &plain());
-    assert_eq!(at(&frame, &view, 100, 99), [0xD5, 0x5E, 0x00]);
+    assert_px(&frame, &view, (100, 99), [0xD5, 0x5E, 0x00]);
     let tint = at(&frame, &view, 100, 150);
     assert!(tint != WHITE && tint[0] > 240 && tint[2] < 240, "{tint:?}");
-    assert_eq!(at(&frame, &view, 100, 50), WHITE);
+    assert_px(&frame, &view, (100, 50), WHITE);
     // The marker at (200, 150): white inside, a dark ring at radius 4.
-    assert_eq!(at(&frame, &view, 200, 150), WHITE);
-    assert_eq!(at(&frame, &view, 203, 151), [0x22, 0x22, 0x22]);
+    assert_px(&frame, &view, (200, 150), WHITE);
+    assert_px(&frame, &view, (203, 151), [0x22, 0x22, 0x22]);
     // Unparsable colours are grey and do not take a palette slot.
     let scene = Scene::new("")
         .with_ground(f64::NAN)
         .with_styled_curve(Curve::new("a", [(0.0, 0.01), (1.0, 0.01)]).with_color("no such colour"))
         .with_curve("b", [(0.0, 0.005), (1.0, 0.005)]);
     let (frame, view) = render(&scene, &plain());
-    assert_eq!(at(&frame, &view, 100, 99), [0x55, 0x55, 0x55]);
-    assert_eq!(at(&frame, &view, 100, 149), BLUE);
+    assert_px(&frame, &view, (100, 99), [0x55, 0x55, 0x55]);
+    assert_px(&frame, &view, (100, 149), BLUE);
 }
 
 #[test]
@@ -205,8 +214,8 @@ fn bad_numbers_are_skipped() {
     }
     // The usable parts are still drawn: curve "b" (the second palette colour) on top.
     let (frame, view) = render(&scene, &plain());
-    assert_eq!(at(&frame, &view, 100, 99), [0xD5, 0x5E, 0x00]);
-    assert_eq!(at(&frame, &view, 100, 20), ROOF);
+    assert_px(&frame, &view, (100, 99), [0xD5, 0x5E, 0x00]);
+    assert_px(&frame, &view, (100, 20), ROOF);
     let all_bad =
         Scene::new("").with_curve("x", [(nan, nan), (inf, -inf)]).with_roof([(nan, 0.0)]).with_marker(nan, nan, "");
     render(&all_bad, &RasterOptions::default());
@@ -247,128 +256,79 @@ fn output_is_deterministic_and_reuses_the_buffer() {
     }
     assert_eq!(frame.as_ptr(), ptr);
     assert_eq!(frame, first);
-    // Every drawing operation cleaned up after itself.
-    SCRATCH.with(|s| {
-        let s = s.borrow();
-        assert!(!s.dirty && s.acc.iter().all(|&v| v == 0.0) && s.spans.iter().all(|&v| v == super::canvas::EMPTY_SPAN));
-    });
 }
 
-/// A white 64 × 48 canvas and its scratch.
-fn with_canvas(draw: impl FnOnce(&mut Canvas)) -> Vec<u8> {
-    let (w, h) = (64, 48);
-    let mut px = vec![255u8; w * h * 3];
-    let mut acc = vec![0.0f32; (w + 2) * h];
-    let mut spans = vec![super::canvas::EMPTY_SPAN; h];
-    draw(&mut Canvas { px: &mut px, acc: &mut acc, spans: &mut spans, w, h, stride: w + 2 });
-    assert!(acc.iter().all(|&v| v == 0.0), "scratch left dirty");
-    assert!(spans.iter().all(|&s| s == super::canvas::EMPTY_SPAN), "spans left dirty");
-    px
+/// Total coverage (in pixels) of black drawn on white, over the whole frame.
+fn ink(frame: &[u8]) -> f64 {
+    frame.chunks_exact(3).map(|p| (255 - p[0]) as f64 / 255.0).sum()
 }
 
-/// Total coverage (in pixels) of black drawn on white.
-fn ink(px: &[u8]) -> f64 {
-    px.chunks_exact(3).map(|p| (255 - p[0]) as f64 / 255.0).sum()
-}
-
-#[test]
-fn polygon_coverage_is_its_area() {
-    let black = Rgb([0, 0, 0]);
-    let cases: [(Vec<(f64, f64)>, f64); 4] = [
-        (vec![(10.25, 10.5), (20.75, 10.5), (20.75, 30.0), (10.25, 30.0)], 10.5 * 19.5),
-        (vec![(5.3, 40.1), (50.7, 3.2), (60.1, 44.9)], 0.0),
-        // Partly outside: only the inside half counts.
-        (vec![(-20.0, 10.0), (20.0, 10.0), (20.0, 20.0), (-20.0, 20.0)], 200.0),
-        // Reversed orientation, far-away points.
-        (vec![(32.0, -1e9), (1e9, 24.0), (32.0, 1e9), (-1e9, 24.0)], 64.0 * 48.0),
-    ];
-    for (poly, mut area) in cases {
-        if area == 0.0 {
-            let [a, b, c] = [poly[0], poly[1], poly[2]];
-            area = 0.5 * ((b.0 - a.0) * (c.1 - a.1) - (c.0 - a.0) * (b.1 - a.1)).abs();
-        }
-        let px = with_canvas(|c| fill_polygon(c, poly.iter().copied(), black, 1.0));
-        let got = ink(&px);
-        assert!((got - area).abs() < 0.01 * area + 1.0, "{poly:?}: {got} vs {area}");
+/// A 64 × 48 frame with 1 px = 1 mm in x and y, world y up from the bottom edge.
+fn small() -> RasterOptions {
+    let (w, h) = (64.0, 48.0);
+    RasterOptions {
+        width: 64,
+        height: 48,
+        x_range: Some((0.0, w * 1e-3)),
+        y_range: Some((0.0, h * 1e-3)),
+        scale_bar: false,
+        ..Default::default()
     }
-    // Exact coverage on a partial pixel: (10, 10) is three quarters inside.
-    let px = with_canvas(|c| fill_polygon(c, [(10.25, 10.25), (30.0, 10.25), (30.0, 30.0), (10.25, 30.0)], black, 1.0));
-    let v = px[(10 * 64 + 10) * 3];
-    assert!((v as i32 - (255.0 * (1.0 - 0.5625)) as i32).abs() <= 2, "{v}");
+}
+
+/// World points (m) of pixel points (px) in [`small`].
+fn world(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    points.iter().map(|&(x, y)| (x * 1e-3, (48.0 - y) * 1e-3)).collect()
 }
 
 #[test]
-fn strokes_have_their_width_without_double_joints() {
-    let black = Rgb([0, 0, 0]);
-    let solid = Pen { width: 2.0, dash: None };
+fn roof_coverage_is_its_area() {
+    // A roof region above a line at 10.5 px from the top, over 10.25..50.75 px: the dark area
+    // is the rectangle, partial pixels counted by their covered fraction.
+    let line = world(&[(10.25, 10.5), (50.75, 10.5)]);
+    let scene = Scene::new("").with_ground(f64::NAN).with_roof(line);
+    let (frame, _) = render(&scene, &small());
+    let dark = 255.0 - ROOF[0] as f64;
+    let covered: f64 = frame.chunks_exact(3).map(|p| (255 - p[0]) as f64 / dark).sum();
+    // The roof's edge line (1.5 px, darker) adds a little.
+    let area = 40.5 * 10.5;
+    assert!(covered > area - 1.0 && covered < area + 40.5 * 1.5, "{covered} vs {area}");
+    // A sloping roof far outside the picture costs nothing and covers all of it.
+    let far = Scene::new("").with_ground(f64::NAN).with_roof([(-1e9, -1e6), (1e9, -1e6)]);
+    let (frame, view) = render(&far, &small());
+    assert!((0..64).all(|c| near(at(&frame, &view, c, 24), ROOF)));
+}
+
+#[test]
+fn curves_have_their_width_and_dashes_leave_gaps() {
+    let black = |c: Curve| c.with_color("#000000");
     // A 40 px horizontal line of width 2: 80 px² plus two round caps (π px²).
-    let px = with_canvas(|c| stroke(c, (0..=40).map(|i| (12.0 + i as f64, 24.0)), &solid, black, 1.0));
-    let got = ink(&px);
+    let scene = Scene::new("")
+        .with_ground(f64::NAN)
+        .with_styled_curve(black(Curve::new("", world(&[(12.0, 24.0), (52.0, 24.0)]))));
+    let got = ink(&render(&scene, &small()).0);
     assert!((got - (80.0 + PI)).abs() < 2.0, "{got}");
-    // Overlaps and joints are painted once: there and back is as dark as one way, and a
-    // zig-zag too fine to simplify away is about as dark as a straight line.
-    let one = ink(&with_canvas(|c| stroke(c, [(5.0, 5.0), (45.0, 35.0)], &solid, black, 1.0)));
-    let back = ink(&with_canvas(|c| stroke(c, [(5.0, 5.0), (45.0, 35.0), (5.0, 5.0)], &solid, black, 1.0)));
-    assert!((one - back).abs() < 0.5, "{one} vs {back}");
-    let zigzag = (0..=40).map(|i| (12.0 + i as f64, 24.0 + 0.4 * (i % 2) as f64));
-    let got = ink(&with_canvas(|c| stroke(c, zigzag, &solid, black, 1.0)));
-    assert!(got > 80.0 && got < 80.0 + PI + 16.0, "{got}");
-    // Dashes leave gaps, and a line far outside costs nothing and draws nothing.
-    let dashed = Pen { width: 2.0, dash: Some((6.0, 4.0)) };
-    let got = ink(&with_canvas(|c| stroke(c, [(2.0, 24.0), (62.0, 24.0)], &dashed, black, 1.0)));
+    // Width 4 doubles it; there and back again is painted once.
+    let wide = Scene::new("")
+        .with_ground(f64::NAN)
+        .with_styled_curve(black(Curve::new("", world(&[(12.0, 24.0), (52.0, 24.0)])).with_width(4.0)));
+    let got = ink(&render(&wide, &small()).0);
+    assert!((got - (160.0 + 4.0 * PI)).abs() < 3.0, "{got}");
+    let back = world(&[(5.0, 5.0), (45.0, 35.0), (5.0, 5.0)]);
+    let one = ink(&render(
+        &Scene::new("").with_ground(f64::NAN).with_styled_curve(black(Curve::new("", back[..2].to_vec()))),
+        &small(),
+    )
+    .0);
+    let twice =
+        ink(&render(&Scene::new("").with_ground(f64::NAN).with_styled_curve(black(Curve::new("", back))), &small()).0);
+    // (The turn back adds its bevel, under 2 px²; painting the overlap twice would darken
+    // both anti-aliased edges along 50 px, about 10 px².)
+    assert!((one - twice).abs() < 2.5, "{one} vs {twice}");
+    // Dashes (6 on, 3.6 off at width 2) cover about 5/8 of the line.
+    let dashed = Scene::new("")
+        .with_ground(f64::NAN)
+        .with_styled_curve(black(Curve::new("", world(&[(2.0, 24.0), (62.0, 24.0)])).dashed()));
+    let got = ink(&render(&dashed, &small()).0);
     assert!(got > 60.0 && got < 100.0, "{got}");
-    let far = with_canvas(|c| stroke(c, [(-1e15, -50.0), (1e15, -50.0), (1e15, 1e15)], &dashed, black, 1.0));
-    assert!(far.iter().all(|&b| b == 255));
-}
-
-/// Timing: `cargo test --release -p inchworm --no-default-features --lib render::raster -- --ignored --nocapture`.
-/// Prints the fastest and the median of 25 batches of 200 frames (the machine may be busy).
-#[test]
-#[ignore]
-fn frame_time() {
-    let scenes: Vec<Scene> = (0..16).map(|i| demo_scene(0.004 + 0.0006 * i as f64)).collect();
-    for options in [RasterOptions::default(), RasterOptions { width: 84, height: 84, ..Default::default() }] {
-        let mut frame = Vec::new();
-        render_rgb(&scenes[0], &options, &mut frame);
-        let mut batches: Vec<f64> = (0..25)
-            .map(|_| {
-                let start = std::time::Instant::now();
-                for i in 0..200 {
-                    render_rgb(&scenes[i % scenes.len()], &options, &mut frame);
-                }
-                start.elapsed().as_secs_f64() / 200.0 * 1e6
-            })
-            .collect();
-        batches.sort_by(f64::total_cmp);
-        let (w, h) = (options.width, options.height);
-        println!("{w}x{h} frame: fastest batch {:.1} us, median {:.1} us per frame", batches[0], batches[12]);
-        std::hint::black_box(&frame);
-    }
-}
-
-/// Writes the demo frames to `$INCHWORM_RASTER_DEMO` (default: the temp directory).
-#[test]
-#[ignore]
-fn demo_png() {
-    let dir = std::env::var_os("INCHWORM_RASTER_DEMO").map(std::path::PathBuf::from).unwrap_or_else(std::env::temp_dir);
-    let arch = (0..=200).map(|i| 0.0025 * i as f64).map(|x| (x, 0.014 * (PI * x / 0.5).sin()));
-    let roof = [(-0.1, 0.014), (0.3, 0.014), (0.3, 0.009), (0.9, 0.009)];
-    let scene = Scene::new("demo")
-        .with_styled_curve(Curve::new("arch", arch).filled())
-        .with_roof(roof)
-        .with_safety_line(roof.map(|(x, y)| (x, y - 0.001)))
-        .with_marker(0.0, 0.0, "rear foot")
-        .with_marker(0.5, 0.0, "front foot");
-    for (name, scene, options) in [
-        ("raster_demo.png", &scene, RasterOptions::default()),
-        ("raster_demo_big.png", &scene, RasterOptions { width: 1200, height: 720, ..Default::default() }),
-        ("raster_demo_two.png", &demo_scene(0.012), RasterOptions::default()),
-        ("raster_demo_small.png", &scene, RasterOptions { width: 84, height: 84, ..Default::default() }),
-    ] {
-        let mut frame = Vec::new();
-        let view = render_rgb(scene, &options, &mut frame);
-        let path = dir.join(name);
-        std::fs::write(&path, super::png::encode(view.width, view.height, &frame)).unwrap();
-        println!("{} ({view:?})", path.display());
-    }
 }

@@ -1,6 +1,6 @@
 //! Markup: XML escaping, pixel numbers, text width estimates and the element writer.
 
-use super::clip::P;
+use crate::render::clip::P;
 use std::fmt::{self, Write as _};
 
 /// Escapes text for XML and HTML: markup characters and non-ASCII become references,

@@ -1,58 +1,13 @@
-//! Document-level tests: every picture is well-formed XML, states its stretch and never
-//! writes NaN, whatever the scene; text is escaped; coordinates land where they should.
+//! Document-level tests: every picture parses as SVG, states its stretch and never writes NaN,
+//! whatever the scene; text is escaped; coordinates land where they should.
 
 use super::*;
 use crate::render::scene::Curve;
 
-/// A tiny XML well-formedness check: tags nest and close, attributes are quoted, and
-/// every `&` starts a known entity or a numeric reference.
+/// The document parsed by a real SVG parser (usvg, resvg's front end): well-formed XML, known
+/// entities, valid attributes.
 fn check_xml(doc: &str) -> std::result::Result<(), String> {
-    let mut stack: Vec<&str> = Vec::new();
-    let mut rest = doc;
-    while let Some(open) = rest.find('<') {
-        check_text(&rest[..open])?;
-        let close = rest[open..].find('>').ok_or("unterminated tag")? + open;
-        let tag = &rest[open + 1..close];
-        if let Some(name) = tag.strip_prefix('/') {
-            let top = stack.pop().ok_or(format!("stray </{name}>"))?;
-            if top != name.trim() {
-                return Err(format!("<{top}> closed by </{name}>"));
-            }
-        } else {
-            let body = tag.strip_suffix('/').unwrap_or(tag);
-            let name = body.split_whitespace().next().ok_or("empty tag")?;
-            if body.matches('"').count() % 2 != 0 || body.contains('<') {
-                return Err(format!("bad attributes in <{tag}>"));
-            }
-            check_text(body)?;
-            if stack.is_empty() && name != "svg" {
-                return Err(format!("root element is <{name}>"));
-            }
-            if !tag.ends_with('/') {
-                stack.push(name);
-            }
-        }
-        rest = &rest[close + 1..];
-        if stack.is_empty() && !rest.trim().is_empty() {
-            return Err("content after the root element".into());
-        }
-    }
-    if stack.is_empty() {
-        Ok(())
-    } else {
-        Err(format!("unclosed <{}>", stack.join("> <")))
-    }
-}
-
-fn check_text(text: &str) -> std::result::Result<(), String> {
-    for (i, _) in text.match_indices('&') {
-        let entity = &text[i..text[i..].find(';').map_or(text.len(), |e| i + e + 1)];
-        let numeric = entity.len() > 3 && entity[2..entity.len() - 1].chars().all(|c| c.is_ascii_digit());
-        if !(["&amp;", "&lt;", "&gt;", "&quot;"].contains(&entity) || entity.starts_with("&#") && numeric) {
-            return Err(format!("bad entity {entity}"));
-        }
-    }
-    Ok(())
+    resvg::usvg::Tree::from_str(doc, &resvg::usvg::Options::default()).map(|_| ()).map_err(|e| e.to_string())
 }
 
 fn assert_sound(svg: &str) {
@@ -97,13 +52,6 @@ fn demo_is_sound_and_states_its_stretch() {
     let f = layout.frame;
     assert!(f.y0 < -0.0001 && f.y1 > 0.0141 && f.x0 < 0.0 && f.x1 > 0.8, "{f:?}");
     assert!((f.h / (f.y1 - f.y0)) / (f.w / (f.x1 - f.x0)) - layout.stretch < 1e-9);
-}
-
-#[test]
-#[ignore = "writes the demonstration picture to the temp directory"]
-fn write_demo() {
-    let path = std::env::temp_dir().join("svg_demo.svg");
-    std::fs::write(&path, render_svg(&demo(), &SvgOptions::default())).unwrap();
 }
 
 #[test]

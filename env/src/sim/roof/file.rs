@@ -301,7 +301,7 @@ impl Roof {
     /// Reads a roof file (format: [`crate::sim::roof::file`]).
     pub fn from_file(path: &Path) -> Result<Roof> {
         let shown = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| Error::file(&shown, format!("cannot read: {e}")))?;
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(&shown, "read", e))?;
         let base = path.parent().unwrap_or_else(|| Path::new("."));
         Roof::from_toml(&text, &shown, base)
     }

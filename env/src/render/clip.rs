@@ -1,24 +1,26 @@
-//! Clipping in pixel space, so that far-away or huge coordinates never reach the document
-//! and lines keep their true direction up to the plot's edge.
+//! Clipping in pixel space, so that far-away or huge coordinates never reach a document or
+//! a rasteriser and lines keep their true direction up to the picture's edge. Used by the
+//! SVG writer and the raster frames.
 
-pub(super) type P = (f64, f64);
+/// A point in pixels.
+pub(crate) type P = (f64, f64);
 
 /// A pixel rectangle.
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Rect {
+pub(crate) struct Rect {
     /// Left edge.
-    pub(super) x0: f64,
+    pub(crate) x0: f64,
     /// Top edge.
-    pub(super) y0: f64,
+    pub(crate) y0: f64,
     /// Right edge.
-    pub(super) x1: f64,
+    pub(crate) x1: f64,
     /// Bottom edge.
-    pub(super) y1: f64,
+    pub(crate) y1: f64,
 }
 
 impl Rect {
     /// `true` if `p` is inside or on the edge.
-    pub(super) fn contains(&self, p: P) -> bool {
+    pub(crate) fn contains(&self, p: P) -> bool {
         p.0 >= self.x0 && p.0 <= self.x1 && p.1 >= self.y0 && p.1 <= self.y1
     }
 }
@@ -26,7 +28,7 @@ impl Rect {
 /// Clips the segment `a`–`b` to `r` (Cohen–Sutherland). Each cut pins one coordinate to
 /// the edge and interpolates the other from the opposite end, which is the nearer one when
 /// only one end is far away, so a huge coordinate does not swamp the result.
-pub(super) fn clip_segment(mut a: P, mut b: P, r: &Rect) -> Option<(P, P)> {
+pub(crate) fn clip_segment(mut a: P, mut b: P, r: &Rect) -> Option<(P, P)> {
     let code =
         |p: P| u8::from(p.0 < r.x0) | u8::from(p.0 > r.x1) << 1 | u8::from(p.1 < r.y0) << 2 | u8::from(p.1 > r.y1) << 3;
     for _ in 0..8 {
@@ -50,7 +52,7 @@ pub(super) fn clip_segment(mut a: P, mut b: P, r: &Rect) -> Option<(P, P)> {
 }
 
 /// Clips a pixel polyline to `r`, returning the pieces inside.
-pub(super) fn clip_polyline(points: &[P], r: &Rect) -> Vec<Vec<P>> {
+pub(crate) fn clip_polyline(points: &[P], r: &Rect) -> Vec<Vec<P>> {
     let mut pieces: Vec<Vec<P>> = Vec::new();
     for w in points.windows(2) {
         if let Some((p, q)) = clip_segment(w[0], w[1], r) {
@@ -64,7 +66,7 @@ pub(super) fn clip_polyline(points: &[P], r: &Rect) -> Vec<Vec<P>> {
 }
 
 /// Clips a pixel polygon to `r` (Sutherland–Hodgman).
-pub(super) fn clip_polygon(mut poly: Vec<P>, r: &Rect) -> Vec<P> {
+pub(crate) fn clip_polygon(mut poly: Vec<P>, r: &Rect) -> Vec<P> {
     for edge in 0..4 {
         let inside = |p: P| [p.0 >= r.x0, p.0 <= r.x1, p.1 >= r.y0, p.1 <= r.y1][edge];
         // Where `a`–`b` crosses the edge, interpolated from the end inside it.

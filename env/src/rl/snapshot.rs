@@ -4,18 +4,33 @@
 //! environment of the same task and options; malformed or foreign bytes are an error that
 //! leaves the environment untouched.
 //!
-//! Format: the 8 bytes `IWSNAP03`, then a bincode encoding of [`EnvSnapshot`].
+//! Format: the 8 bytes [`MAGIC`], then a bincode encoding of [`EnvSnapshot`].
 
+use super::registry::TaskKind;
 use crate::beam::Shape;
 use crate::error::{Error, Result};
+use crate::plant::PlantState;
 use crate::sim::course::{Course, RoofFamily};
-use crate::sim::crawl::CrawlerState;
 use crate::sim::roof::Roof;
 use bincode::Options;
 use serde::{Deserialize, Serialize};
 
-/// The leading bytes of a snapshot (format version 1).
-pub const MAGIC: &[u8; 8] = b"IWSNAP03";
+/// The leading bytes of a snapshot: format version 5 (3 held per-task variants with the
+/// simulator's state inline; 4 holds each task's own encoded state, with the plant's state
+/// inside, and an explicit fingerprint; 5 is 4's layout with the random draws taken through
+/// `rand`'s distributions, so the same stored state continues differently).
+pub const MAGIC: &[u8; 8] = b"IWSNAP05";
+
+/// The version of the fingerprint scheme (see [`fingerprint`]).
+const FINGERPRINT_VERSION: u32 = 1;
+
+/// What a snapshot records of the environment it came from, to refuse restoring it into
+/// another: the scheme's version, the task's name and its options as canonical JSON (keys
+/// sorted, unset options left out; see [`crate::rl::EnvConfig::canonical_json`]). Explicit, so
+/// that no change of a `Debug` output invalidates snapshots.
+pub fn fingerprint(kind: TaskKind, config: &crate::rl::EnvConfig) -> String {
+    format!("inchworm-env/{FINGERPRINT_VERSION} {} {}", kind.name(), config.canonical_json())
+}
 
 /// The largest snapshot decoded (bytes): far above a real one (tens of kB), so damaged
 /// length fields cannot make the decoder allocate without bound.
@@ -63,55 +78,53 @@ impl CourseState {
     }
 }
 
-/// The dynamic state of each task.
+/// The dynamic state of a task: its name and its own state, encoded by the task (each task
+/// defines what it saves, so adding a task adds no variant here).
 #[derive(Clone, Debug, Serialize, Deserialize)]
-pub enum TaskState {
-    /// `RoofCrawl`.
-    RoofCrawl {
-        /// The simulator.
-        crawler: CrawlerState,
-        /// The course.
-        course: CourseState,
-        /// Previous action (action units).
-        previous_action: Vec<f64>,
-        /// Last cycle's displacement (m).
-        last_displacement: f64,
-        /// Last cycle's `Δy_max` (m), if a roof was overhead.
-        last_delta: Option<f64>,
-        /// The most arched sub-step of the last cycle (voltages, back-end x).
-        arched: (Vec<f64>, f64),
-    },
-    /// `Gait`.
-    Gait {
-        /// The simulator.
-        crawler: CrawlerState,
-        /// The course.
-        course: CourseState,
-        /// Last phase's back and front displacement (m).
-        last: (f64, f64),
-        /// Phases since reset.
-        phase: usize,
-    },
-    /// `TargetShape`.
-    TargetShape {
-        /// Current voltages (V).
-        voltages: Vec<f64>,
-        /// Current shape.
-        shape: Shape,
-        /// Target voltages (V).
-        target_voltages: Vec<f64>,
-        /// Target heights at the samples (m).
-        target: Vec<f64>,
-        /// Target shape.
-        target_shape: Shape,
-    },
+pub struct TaskState {
+    /// The task's name ([`TaskKind::name`]).
+    pub task: String,
+    /// The task's state, bincode-encoded by the task.
+    pub data: Vec<u8>,
+}
+
+impl TaskState {
+    /// The state `value` of a task of `kind`.
+    pub fn encode<T: Serialize>(kind: TaskKind, value: &T) -> Result<TaskState> {
+        let data = codec()
+            .serialize(value)
+            .map_err(|e| Error::invalid(format!("{} state", kind.name()), format!("cannot be encoded: {e}")))?;
+        Ok(TaskState { task: kind.name().to_string(), data })
+    }
+
+    /// The state of a task of `kind`; errors if it belongs to another task or is damaged.
+    pub fn decode<T: serde::de::DeserializeOwned>(&self, kind: TaskKind) -> Result<T> {
+        if self.task != kind.name() {
+            return Err(Error::invalid("snapshot", format!("is of a {} environment, not {}", self.task, kind.name())));
+        }
+        codec()
+            .deserialize(&self.data)
+            .map_err(|e| Error::invalid("snapshot", format!("holds a damaged {} state: {e}", kind.name())))
+    }
+}
+
+/// Checks every shape a plant state holds (a decoded snapshot must not hand a solver an
+/// inconsistent shape).
+pub(crate) fn check_plant_state(state: &PlantState) -> Result<()> {
+    match state {
+        PlantState::Simulator(crawler) => {
+            check_shape(&crawler.shape)?;
+            crawler.cycle_cache.iter().chain(crawler.split_cache.iter().flatten()).try_for_each(|(_, s)| check_shape(s))
+        }
+        _ => Ok(()),
+    }
 }
 
 /// Everything a snapshot holds.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct EnvSnapshot {
-    /// The task and options of the environment it was taken from (Debug form), checked on
-    /// restore.
+    /// The task and options of the environment it was taken from (see
+    /// [`fingerprint`]), checked on restore.
     pub fingerprint: String,
     /// Random stream state.
     pub rng: [u64; 4],
@@ -139,31 +152,20 @@ impl EnvSnapshot {
     /// Decodes bytes from [`EnvSnapshot::to_bytes`], checking every shape it holds.
     pub fn from_bytes(bytes: &[u8]) -> Result<EnvSnapshot> {
         let body = bytes.strip_prefix(MAGIC.as_slice()).ok_or_else(|| {
-            Error::invalid("snapshot", "does not start with IWSNAP03: not an inchworm environment state")
+            Error::invalid(
+                "snapshot",
+                format!(
+                    "does not start with {}: not an inchworm environment state of this version",
+                    String::from_utf8_lossy(MAGIC)
+                ),
+            )
         })?;
-        let snap: EnvSnapshot = codec()
-            .deserialize(body)
-            .map_err(|e| Error::invalid("snapshot", format!("is damaged or truncated: {e}")))?;
-        match &snap.task {
-            TaskState::RoofCrawl { crawler, .. } | TaskState::Gait { crawler, .. } => {
-                check_shape(&crawler.shape)?;
-                crawler
-                    .cycle_cache
-                    .iter()
-                    .chain(crawler.split_cache.iter().flatten())
-                    .try_for_each(|(_, s)| check_shape(s))?;
-            }
-            TaskState::TargetShape { shape, target_shape, .. } => {
-                check_shape(shape)?;
-                check_shape(target_shape)?;
-            }
-        }
-        Ok(snap)
+        codec().deserialize(body).map_err(|e| Error::invalid("snapshot", format!("is damaged or truncated: {e}")))
     }
 }
 
 /// A decoded shape is usable: consistent array sizes, increasing finite nodes.
-fn check_shape(shape: &Shape) -> Result<()> {
+pub(crate) fn check_shape(shape: &Shape) -> Result<()> {
     if !shape.is_solved() {
         return Ok(()); // an empty cache slot
     }

@@ -25,12 +25,12 @@
 use super::config::{count, non_negative, positive, CourseOption, EnvConfig};
 use crate::error::{Error, Result};
 use crate::math::rng::Rng;
+use crate::robot::VoltageLimits;
 use crate::sim::course::{Course, CourseSpec};
 use crate::sim::roof::{Roof, RoofLoss};
 use std::path::Path;
 
-/// Height (cm) at which observed roof samples are clipped; also what "no roof" reads as.
-pub const ROOF_CLIP_CM: f32 = 3.0;
+pub use super::observation::ROOF_CLIP_CM;
 
 /// The training courses of the crawling environments: the generator's families and heights,
 /// with shorter roofs than [`CourseSpec::default`] so that episodes stay a few hundred steps
@@ -60,12 +60,16 @@ impl CourseSource {
                 "procedural" => CourseSource::Procedural(training_courses()),
                 "open" => CourseSource::Fixed(Course::from_roof(Roof::open())),
                 "paper_step" => CourseSource::Fixed(Course::from_roof(Roof::step(0.55, 0.95, 1.6, 0.014, 0.009)?)),
-                path => CourseSource::Fixed(Course::from_roof(Roof::from_file(Path::new(path)).map_err(|e| {
-                    Error::invalid(
-                        "option 'course'",
-                        format!("'{path}' is not procedural, open, paper_step or a readable roof file: {e}"),
-                    )
-                })?)),
+                path => {
+                    CourseSource::Fixed(Course::from_roof(Roof::from_file(Path::new(path)).map_err(|e| match e {
+                        // A file that is not there is the file's error (FileNotFoundError in Python).
+                        Error::Io { .. } if looks_like_a_path(path) => e,
+                        e => Error::invalid(
+                            "option 'course'",
+                            format!("'{path}' is not procedural, open, paper_step or a readable roof file: {e}"),
+                        ),
+                    })?))
+                }
             },
         };
         if let CourseSource::Procedural(spec) = &source {
@@ -81,6 +85,12 @@ impl CourseSource {
             CourseSource::Fixed(course) => course.clone(),
         }
     }
+}
+
+/// True if a `course` value names a file rather than a course: it has a directory or an
+/// extension.
+fn looks_like_a_path(value: &str) -> bool {
+    value.contains('/') || value.contains('\\') || Path::new(value).extension().is_some()
 }
 
 /// The reward of the crawling tasks (see the module documentation).
@@ -150,15 +160,18 @@ impl CrawlReward {
     }
 }
 
-/// The peak height (m) of `robot`'s tallest arch: the outer actuators at the highest and the
-/// middle one(s) at the lowest command voltage (the forward gait's arch at the limits), on
-/// flat ground.
-pub fn tallest_arch(robot: &crate::robot::Robot) -> Result<f64> {
-    let n = robot.actuator_count();
-    let (lo, hi) = (robot.limits.min, robot.limits.max);
+/// The voltages of the tallest forward arch of a robot with `actuators` actuators and these
+/// command `limits`: the outer actuators at the highest and the middle one(s) at the lowest
+/// command voltage (the forward gait's arch at the limits).
+pub fn tallest_arch_voltages(actuators: usize, limits: VoltageLimits) -> Vec<f64> {
+    let n = actuators;
     let middle = |k: usize| 2 * k + 1 == n || 2 * k + 2 == n || 2 * k == n;
-    let v: Vec<f64> = (0..n).map(|k| if n > 2 && middle(k) { lo } else { hi }).collect();
-    Ok(robot.solve_shape(&v)?.peak().0)
+    (0..n).map(|k| if n > 2 && middle(k) { limits.min } else { limits.max }).collect()
+}
+
+/// The peak height (m) of `robot`'s tallest arch ([`tallest_arch_voltages`]) on flat ground.
+pub fn tallest_arch(robot: &crate::robot::Robot) -> Result<f64> {
+    Ok(robot.solve_shape(&tallest_arch_voltages(robot.actuator_count(), robot.limits))?.peak().0)
 }
 
 /// How the roof enters the observation: the safety line at evenly spaced points from the back
@@ -200,6 +213,12 @@ impl RoofView {
             *v = (*v * 100.0).clamp(0.0, ROOF_CLIP_CM);
         }
         Ok(())
+    }
+
+    /// The samples' x (m) from the back end of a robot of `length`.
+    pub fn positions(&self, length: f64) -> Vec<f64> {
+        let dx = length * (1.0 + self.lookahead) / (self.samples - 1) as f64;
+        (0..self.samples).map(|k| k as f64 * dx).collect()
     }
 
     /// The roof loss with this view's margin.

@@ -1,10 +1,11 @@
 //! The `effects` option: physical effects of the library acting in the simulator, fixed or
 //! drawn at every reset (domain randomisation).
 //!
-//! Each entry names an effect with `name:param=value,…` as `inchworm synth` and
-//! `inchworm diagnose --add` do; a value written `lo..hi` is drawn uniformly from that range
-//! at every reset, from the environment's seeded RNG (so the draws follow the reset seeds and
-//! are restored by snapshots). Unnamed parameters are 0 (absent). Examples:
+//! Each entry is an effect spec (`name:param=value,…`, [`crate::effects::spec`]) as
+//! `inchworm synth` and `inchworm diagnose --add` take; a value written `lo..hi` is drawn
+//! uniformly from that range at every reset, from the environment's seeded RNG (so the draws
+//! follow the reset seeds and are restored by snapshots). Omitted parameters take their
+//! defaults (a magnitude 0: absent; a location its plausible value). Examples:
 //! `["precurvature:kappa0_per_m=0.3"]`, `["actuator_gain:gain_3=-0.2..0.2",
 //! "point_mass:mass_kg=0..0.002,s_m=0.1..0.4"]`.
 //!
@@ -13,7 +14,7 @@
 //! `camera` (a measurement map), `ground_shape` (a floor attached to the body), and
 //! `large_deflection` / `adhesion` (other solvers) — are refused with an error that says so.
 
-use crate::effects::{by_name, AppliedEffect, Channel, EffectStack};
+use crate::effects::{AppliedEffect, Channel, EffectSpec, EffectStack};
 use crate::error::{Error, Result};
 use crate::math::rng::Rng;
 
@@ -36,12 +37,13 @@ pub struct EffectsOption {
 impl EffectsOption {
     /// Parses the option's entries; errors name the entry and what is wrong with it.
     pub fn parse(specs: &[String]) -> Result<EffectsOption> {
+        let library = crate::effects::library();
         let mut entries = Vec::with_capacity(specs.len());
         for (k, spec) in specs.iter().enumerate() {
             let place = format!("option 'effects' entry {k} ('{spec}')");
-            let (name, rest) = spec.split_once(':').unwrap_or((spec, ""));
-            let effect = by_name(name.trim()).map_err(|e| Error::invalid(&place, e))?;
-            let info = effect.info();
+            let resolved =
+                spec.parse::<EffectSpec>().and_then(|s| s.resolve(&library)).map_err(|e| Error::invalid(&place, e))?;
+            let info = resolved.effect.info();
             if !info.needs.is_empty() || info.changes.iter().any(|c| !SIMULATED.contains(c)) {
                 return Err(Error::invalid(
                     &place,
@@ -52,36 +54,8 @@ impl EffectsOption {
                     ),
                 ));
             }
-            // Ranges are written `lo..hi`; the fixed spec for parsing takes the low end.
-            let mut fixed = Vec::new();
-            let mut ranges: Vec<Option<(f64, f64)>> = vec![None; info.params.len()];
-            for item in rest.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-                let Some((key, value)) = item.split_once('=') else {
-                    return Err(Error::invalid(&place, format!("'{item}' is not param=value or param=lo..hi")));
-                };
-                match value.split_once("..") {
-                    Some((lo, hi)) => {
-                        let num = |t: &str| {
-                            t.trim().parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(|| {
-                                Error::invalid(&place, format!("'{t}' in '{item}' is not a finite number"))
-                            })
-                        };
-                        let (lo, hi) = (num(lo)?, num(hi)?);
-                        if lo > hi {
-                            return Err(Error::invalid(&place, format!("range {lo}..{hi} of '{key}' is reversed")));
-                        }
-                        if let Some(i) = info.params.iter().position(|p| p.name == key.trim()) {
-                            ranges[i] = Some((lo, hi));
-                        }
-                        fixed.push(format!("{key}={lo}"));
-                    }
-                    None => fixed.push(item.to_string()),
-                }
-            }
-            let applied = AppliedEffect::parse(&format!("{}:{}", info.name, fixed.join(",")))
-                .map_err(|e| Error::invalid(&place, e))?;
-            let ranges = applied.params.iter().zip(ranges).map(|(&v, r)| r.unwrap_or((v, v))).collect();
-            entries.push(Entry { applied, ranges });
+            let applied = resolved.low().map_err(|e| Error::invalid(&place, e))?;
+            entries.push(Entry { applied, ranges: resolved.ranges() });
         }
         Ok(EffectsOption { entries })
     }
@@ -166,8 +140,9 @@ mod tests {
             ("camera:tilt_rad=0.01", "camera"),
             ("nonsense", "nonsense"),
             ("precurvature:kappa0_per_m=0.3..0.1", "reversed"),
-            ("precurvature:kappa0_per_m=x..1", "not a finite number"),
+            ("precurvature:kappa0_per_m=x..1", "'x' is not a number"),
             ("precurvature:kappa0_per_m", "param=value"),
+            ("precurvature:kappa0_per_m=inf", "not a finite number"),
             ("precurvature:wrong=1", "wrong"),
         ] {
             let e = EffectsOption::parse(&[spec.to_string()]).unwrap_err().to_string();

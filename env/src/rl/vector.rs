@@ -231,8 +231,9 @@ impl VecEnv {
             .zip(actions.chunks(a))
             .zip(out.rewards.iter_mut().zip(out.terminated.iter_mut().zip(out.truncated.iter_mut())))
             .enumerate();
-        let work = |(_, (((((env, slot), row), fin), act), (rew, (term, trunc)))): (usize, _)| -> Result<()> {
-            step_one(env, slot, row, fin, act, (rew, term, trunc), mode, limit)
+        let work = |(_, (((((env, slot), obs), final_obs), action), (reward, (terminated, truncated)))): (usize, _)| {
+            let row = Row { obs, final_obs, action, reward, terminated, truncated };
+            step_one(env, slot, row, (mode, limit))
         };
         let results: Vec<Result<()>> = run(&self.pool, || items.par_bridge_ordered(work));
         results.into_iter().collect()
@@ -240,7 +241,7 @@ impl VecEnv {
 
     /// A snapshot of sub-environment `index` (see [`Env::snapshot`]).
     pub fn snapshot(&self, index: usize) -> Result<Vec<u8>> {
-        Ok(self.env(index)?.snapshot())
+        self.env(index)?.snapshot()
     }
 
     /// Restores a snapshot into sub-environment `index`; its episode has ended (and will
@@ -270,34 +271,34 @@ impl VecEnv {
     }
 }
 
-/// Steps (or autoresets) one sub-environment.
-#[allow(clippy::too_many_arguments)]
-fn step_one(
-    env: &mut Env,
-    slot: &mut Slot,
-    row: &mut [f32],
-    fin: &mut [f32],
-    action: &[f32],
-    (reward, terminated, truncated): (&mut f64, &mut bool, &mut bool),
-    mode: AutoresetMode,
-    limit: Option<u64>,
-) -> Result<()> {
+/// One sub-environment's share of a batched step.
+struct Row<'a> {
+    obs: &'a mut [f32],
+    final_obs: &'a mut [f32],
+    action: &'a [f32],
+    reward: &'a mut f64,
+    terminated: &'a mut bool,
+    truncated: &'a mut bool,
+}
+
+/// Steps (or autoresets) one sub-environment under the autoreset `mode` and step `limit`.
+fn step_one(env: &mut Env, slot: &mut Slot, row: Row<'_>, (mode, limit): (AutoresetMode, Option<u64>)) -> Result<()> {
     slot.has_final = false;
     if slot.ended && mode == AutoresetMode::NextStep {
-        env.reset(None, row)?;
+        env.reset(None, row.obs)?;
         *slot = Slot::default();
-        (*reward, *terminated, *truncated) = (0.0, false, false);
+        (*row.reward, *row.terminated, *row.truncated) = (0.0, false, false);
         return Ok(());
     }
-    let outcome = env.step(action, row)?;
+    let outcome = env.step(row.action, row.obs)?;
     slot.outcome = outcome;
-    *reward = outcome.reward;
-    *terminated = outcome.terminated;
-    *truncated = limit.is_some_and(|m| env.episode_steps() >= m);
-    slot.ended = *terminated || *truncated;
+    *row.reward = outcome.reward;
+    *row.terminated = outcome.terminated;
+    *row.truncated = limit.is_some_and(|m| env.episode_steps() >= m);
+    slot.ended = *row.terminated || *row.truncated;
     if slot.ended && mode == AutoresetMode::SameStep {
-        fin.copy_from_slice(row);
-        env.reset(None, row)?;
+        row.final_obs.copy_from_slice(row.obs);
+        env.reset(None, row.obs)?;
         let outcome = slot.outcome;
         *slot = Slot { outcome, has_final: true, ..Slot::default() };
     }

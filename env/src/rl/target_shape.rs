@@ -21,10 +21,10 @@
 //!   either with equal probability. Episodes start flat (0 V).
 
 use super::action::action_of;
-use super::config::{count, positive, EnvConfig, TargetSet, TaskKind};
-use super::gait_task::PROFILE_CLIP_CM;
-use super::snapshot::{restored_shape, TaskState};
-use super::spaces::BoxSpace;
+use super::config::{count, positive, EnvConfig, TargetSet};
+use super::observation::{profile_positions, ObservationLayout, Positions, PROFILE_CLIP_CM};
+use super::registry::TaskKind;
+use super::snapshot::{check_shape, restored_shape, TaskState};
 use super::task::{StepOutcome, Task};
 use crate::beam::{Shape, ShapeProblem, SolverOptions};
 use crate::error::{Error, Result};
@@ -33,6 +33,7 @@ use crate::render::robot_scene;
 use crate::render::scene::{Curve, Scene};
 use crate::robot::{Robot, VoltageLimits};
 use crate::sim::voltage_path::PathSolver;
+use serde::{Deserialize, Serialize};
 
 /// The paper's voltages (V).
 pub const PAPER_VOLTAGES: [f64; 5] = [300.0, 258.0, -1292.0, 258.0, 300.0];
@@ -52,6 +53,16 @@ pub fn paper_targets(v: &[f64; 5]) -> [[f64; 5]; 5] {
     ]
 }
 
+/// The dynamic state of a `TargetShape` task (in snapshots).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+struct TargetShapeState {
+    voltages: Vec<f64>,
+    shape: Shape,
+    target_voltages: Vec<f64>,
+    target: Vec<f64>,
+    target_shape: Shape,
+}
+
 /// The `TargetShape` task.
 #[derive(Clone, Debug)]
 pub struct TargetShape {
@@ -62,7 +73,7 @@ pub struct TargetShape {
     samples: usize,
     success_error: f64,
     error_scale: f64,
-    space: BoxSpace,
+    layout: ObservationLayout,
     voltages: Vec<f64>,
     next_voltages: Vec<f64>,
     shape: Shape,
@@ -77,7 +88,6 @@ pub struct TargetShape {
 impl TargetShape {
     /// A `TargetShape` task with `config`'s options.
     pub fn new(config: &EnvConfig) -> Result<TargetShape> {
-        config.check_applies_to(TaskKind::TargetShape)?;
         let robot = config.load_robot()?;
         let targets = config.targets.unwrap_or(TargetSet::Mixed);
         if targets != TargetSet::Random && robot.actuator_count() != 5 {
@@ -88,12 +98,27 @@ impl TargetShape {
         }
         let samples = count("profile_samples", config.profile_samples, 21, 2, 256)?;
         let n = robot.actuator_count();
-        let mut space = BoxSpace::new();
-        space
-            .push_n("target_height_cm", samples, 0.0, PROFILE_CLIP_CM)
-            .push_n("height_cm", samples, 0.0, PROFILE_CLIP_CM)
-            .push_n("voltage", n, -1.0, 1.0)
-            .push("shape_error_cm2", 0.0, ERROR_CLIP_CM2);
+        let mut layout = ObservationLayout::new();
+        let positions = Positions::ArcLength(profile_positions(robot.length(), samples));
+        layout
+            .vector(
+                "target_height_cm",
+                samples,
+                (0.0, PROFILE_CLIP_CM),
+                "cm",
+                "the target profile's height above the floor at evenly spaced arc lengths",
+            )
+            .at(positions.clone())
+            .vector(
+                "height_cm",
+                samples,
+                (0.0, PROFILE_CLIP_CM),
+                "cm",
+                "the current profile's height at the same arc lengths",
+            )
+            .at(positions)
+            .vector("voltage", n, (-1.0, 1.0), "action", "the voltages applied now, in action units")
+            .scalar("shape_error_cm2", (0.0, ERROR_CLIP_CM2), "cm²", "the mean squared height error over the samples");
         let zeros = vec![0.0; n];
         Ok(TargetShape {
             solver: PathSolver::new(&robot, SolverOptions::default())?,
@@ -102,7 +127,7 @@ impl TargetShape {
             samples,
             success_error: 1e-4 * positive("success_error_cm2", config.success_error_cm2, 1e-3)?,
             error_scale: 1e-4 * positive("error_scale_cm2", config.error_scale_cm2, 0.1)?,
-            space,
+            layout,
             voltages: zeros.clone(),
             next_voltages: zeros.clone(),
             shape: Shape::default(),
@@ -147,7 +172,7 @@ impl TargetShape {
             *o = action_of(&limits, v) as f32;
         }
         obs[2 * m + self.voltages.len()] = (1e4 * self.error) as f32;
-        self.space.clamp(obs);
+        self.layout.space().clamp(obs);
     }
 
     fn update_error(&mut self) {
@@ -164,8 +189,8 @@ impl Task for TargetShape {
         TaskKind::TargetShape
     }
 
-    fn observation_space(&self) -> &BoxSpace {
-        &self.space
+    fn observation_layout(&self) -> &ObservationLayout {
+        &self.layout
     }
 
     fn action_len(&self) -> usize {
@@ -231,20 +256,24 @@ impl Task for TargetShape {
         })
     }
 
-    fn state(&self) -> TaskState {
-        TaskState::TargetShape {
-            voltages: self.voltages.clone(),
-            shape: self.shape.clone(),
-            target_voltages: self.target_voltages.clone(),
-            target: self.target.clone(),
-            target_shape: self.target_shape.clone(),
-        }
+    fn state(&self) -> Result<TaskState> {
+        TaskState::encode(
+            TaskKind::TargetShape,
+            &TargetShapeState {
+                voltages: self.voltages.clone(),
+                shape: self.shape.clone(),
+                target_voltages: self.target_voltages.clone(),
+                target: self.target.clone(),
+                target_shape: self.target_shape.clone(),
+            },
+        )
     }
 
     fn restore(&mut self, state: &TaskState) -> Result<()> {
-        let TaskState::TargetShape { voltages, shape, target_voltages, target, target_shape } = state else {
-            return Err(Error::invalid("snapshot", "is not of a TargetShape environment"));
-        };
+        let TargetShapeState { voltages, shape, target_voltages, target, target_shape } =
+            &state.decode(TaskKind::TargetShape)?;
+        check_shape(shape)?;
+        check_shape(target_shape)?;
         let n = self.robot.actuator_count();
         if voltages.len() != n || target_voltages.len() != n || target.len() != self.samples {
             return Err(Error::invalid("snapshot", "is of a TargetShape environment with other options"));

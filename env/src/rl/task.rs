@@ -1,11 +1,14 @@
 //! The interface every task implements, and what a step reports.
 
-use super::config::TaskKind;
+use super::observation::ObservationLayout;
+use super::registry::TaskKind;
 use super::snapshot::TaskState;
 use super::spaces::BoxSpace;
 use crate::error::Result;
 use crate::math::rng::Rng;
 use crate::render::scene::Scene;
+use crate::robot::VoltageLimits;
+use crate::sim::course::Course;
 
 /// What a step reports besides the observation.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -30,15 +33,21 @@ pub struct StepOutcome {
     pub shape_error: f64,
 }
 
-/// One task: a robot, its world and the rules of an episode. Implementations are cheap to
-/// clone (the vector env and the model-based baselines branch them) and deterministic: the
-/// same seed and actions give bit-identical observations and rewards.
-pub trait Task: Clone + Send + Sync {
+/// One task: a robot (a [`crate::plant::Plant`]), its world and the rules of an episode.
+/// Deterministic: the same seed and actions give bit-identical observations and rewards.
+/// Tasks over the simulator are also cheap to clone (the vector env and the model-based
+/// baselines branch them); see [`super::registry`] for how a task is made known by name.
+pub trait Task: Send {
     /// Which task this is.
     fn kind(&self) -> TaskKind;
 
+    /// What each observation entry is (names, units, bounds, positions).
+    fn observation_layout(&self) -> &ObservationLayout;
+
     /// The observation space (fixed at construction).
-    fn observation_space(&self) -> &BoxSpace;
+    fn observation_space(&self) -> &BoxSpace {
+        self.observation_layout().space()
+    }
 
     /// Number of action entries (one per actuator).
     fn action_len(&self) -> usize;
@@ -51,14 +60,21 @@ pub trait Task: Clone + Send + Sync {
     fn step(&mut self, voltages: &[f64], obs: &mut [f32]) -> Result<StepOutcome>;
 
     /// The robot's command limits map actions onto voltages.
-    fn voltage_limits(&self) -> crate::robot::VoltageLimits;
+    fn voltage_limits(&self) -> VoltageLimits;
 
     /// A picture of the current state (robot, roof, safety line, ground; the target for
     /// `TargetShape`).
     fn scene(&self) -> Scene;
 
-    /// The dynamic state (for snapshots).
-    fn state(&self) -> TaskState;
+    /// The course and the robot's back- and front-end x (m) of a crawling task; `None` for
+    /// a task without one.
+    fn course(&self) -> Option<(&Course, f64, f64)> {
+        None
+    }
+
+    /// The dynamic state (for snapshots); errors if the task's plant cannot be saved (real
+    /// hardware).
+    fn state(&self) -> Result<TaskState>;
 
     /// Restores a state of [`Task::state`]; errors (leaving the task unusable until the
     /// next successful restore or reset) if it belongs to another task or robot.

@@ -5,43 +5,13 @@
 use crate::error::{Error, Result};
 use crate::robot::Robot;
 use crate::sim::course::CourseSpec;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::path::Path;
 
-/// The three tasks.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum TaskKind {
-    /// One step = one gait cycle under a roof course; the action sets the arch voltages.
-    RoofCrawl,
-    /// One step = one quasi-static phase; the action is the next five voltages.
-    Gait,
-    /// One step = one shape; the reward is minus the error to a target profile.
-    TargetShape,
-}
-
-impl TaskKind {
-    /// The task's name as in the environment ids (`inchworm/RoofCrawl-v0`, …).
-    pub fn name(self) -> &'static str {
-        match self {
-            TaskKind::RoofCrawl => "RoofCrawl",
-            TaskKind::Gait => "Gait",
-            TaskKind::TargetShape => "TargetShape",
-        }
-    }
-
-    /// The task of a name (as in [`TaskKind::name`]).
-    pub fn from_name(name: &str) -> Result<TaskKind> {
-        match name {
-            "RoofCrawl" => Ok(TaskKind::RoofCrawl),
-            "Gait" => Ok(TaskKind::Gait),
-            "TargetShape" => Ok(TaskKind::TargetShape),
-            other => Err(Error::invalid("task", format!("'{other}' is not one of RoofCrawl, Gait, TargetShape"))),
-        }
-    }
-}
+pub use super::registry::TaskKind;
 
 /// Where the roofs of the episodes come from.
-#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(untagged)]
 pub enum CourseOption {
     /// `"procedural"` (the seeded generator with its training defaults), `"open"` (no roof),
@@ -53,7 +23,7 @@ pub enum CourseOption {
 }
 
 /// Which target profiles `TargetShape` draws.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum TargetSet {
     /// The arched states of the paper's forward gait (its five phases).
@@ -65,7 +35,7 @@ pub enum TargetSet {
 }
 
 /// Every option of every task. `None` means the task's default.
-#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EnvConfig {
     /// Robot file (TOML); default: the embedded robot of MODEL.md.
@@ -128,36 +98,41 @@ impl EnvConfig {
         })
     }
 
+    /// The options set (not `None`), by key, with their values as JSON.
+    pub fn set_options(&self) -> Vec<(String, serde_json::Value)> {
+        match serde_json::to_value(self) {
+            Ok(serde_json::Value::Object(map)) => map.into_iter().filter(|(_, v)| !v.is_null()).collect(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// Every option key there is.
+    pub fn keys() -> Vec<String> {
+        match serde_json::to_value(EnvConfig::default()) {
+            Ok(serde_json::Value::Object(map)) => map.into_iter().map(|(k, _)| k).collect(),
+            _ => Vec::new(),
+        }
+    }
+
     /// Errors for options set that `task` does not use.
     pub fn check_applies_to(&self, task: TaskKind) -> Result<()> {
-        let roof_tasks = [TaskKind::RoofCrawl, TaskKind::Gait];
-        let profile_tasks = [TaskKind::Gait, TaskKind::TargetShape];
-        let checks: [(&str, bool, &[TaskKind]); 14] = [
-            ("action_mode", self.action_mode.is_some(), &[TaskKind::RoofCrawl]),
-            ("effects", self.effects.is_some(), &roof_tasks),
-            ("course", self.course.is_some(), &roof_tasks),
-            ("displacement_scale_cm", self.displacement_scale_cm.is_some(), &roof_tasks),
-            ("loss_weight", self.loss_weight.is_some(), &roof_tasks),
-            ("loss_scale_cm", self.loss_scale_cm.is_some(), &roof_tasks),
-            ("loss_cap_cm", self.loss_cap_cm.is_some(), &roof_tasks),
-            ("collision_penalty", self.collision_penalty.is_some(), &roof_tasks),
-            ("roof_samples", self.roof_samples.is_some(), &roof_tasks),
-            ("lookahead", self.lookahead.is_some(), &roof_tasks),
-            ("profile_samples", self.profile_samples.is_some(), &profile_tasks),
-            ("targets", self.targets.is_some(), &[TaskKind::TargetShape]),
-            ("success_error_cm2", self.success_error_cm2.is_some(), &[TaskKind::TargetShape]),
-            ("error_scale_cm2", self.error_scale_cm2.is_some(), &[TaskKind::TargetShape]),
-        ];
-        for (key, set, tasks) in checks {
-            if set && !tasks.contains(&task) {
-                let names: Vec<&str> = tasks.iter().map(|t| t.name()).collect();
+        for (key, _) in self.set_options() {
+            if !task.takes_option(&key) {
+                let takers: Vec<&str> = TaskKind::all().filter(|k| k.takes_option(&key)).map(|k| k.name()).collect();
                 return Err(Error::invalid(
                     format!("option '{key}'"),
-                    format!("does not apply to {} (only to {})", task.name(), names.join(", ")),
+                    format!("does not apply to {} (only to {})", task.name(), takers.join(", ")),
                 ));
             }
         }
         Ok(())
+    }
+
+    /// The options as canonical JSON (keys in a fixed order, unset options left out): what
+    /// snapshots fingerprint, independent of how the options were written.
+    pub fn canonical_json(&self) -> String {
+        let map: serde_json::Map<String, serde_json::Value> = self.set_options().into_iter().collect();
+        serde_json::Value::Object(map).to_string()
     }
 
     /// The robot: the file named by `robot`, or the embedded default.

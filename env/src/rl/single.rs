@@ -3,80 +3,15 @@
 //! inside a step ends the episode with `sim_unstable` and the last good observation.
 
 use super::action::voltages_of;
-use super::config::{EnvConfig, TaskKind};
-use super::gait_task::GaitTask;
-use super::roof_crawl::RoofCrawl;
-use super::snapshot::{EnvSnapshot, TaskState};
+use super::config::EnvConfig;
+use super::registry::{BoxedTask, TaskKind};
+use super::snapshot::{fingerprint, EnvSnapshot};
 use super::spaces::BoxSpace;
-use super::target_shape::TargetShape;
 use super::task::{StepOutcome, Task};
 use crate::error::{Error, Result};
 use crate::math::rng::Rng;
 use crate::render::raster::{render_rgb, RasterOptions};
 use crate::render::scene::Scene;
-use crate::robot::VoltageLimits;
-
-/// Any of the tasks.
-#[derive(Clone, Debug)]
-pub enum AnyTask {
-    /// [`RoofCrawl`].
-    RoofCrawl(Box<RoofCrawl>),
-    /// [`GaitTask`].
-    Gait(Box<GaitTask>),
-    /// [`TargetShape`].
-    TargetShape(Box<TargetShape>),
-}
-
-macro_rules! each_task {
-    ($self:expr, $t:ident => $body:expr) => {
-        match $self {
-            AnyTask::RoofCrawl($t) => $body,
-            AnyTask::Gait($t) => $body,
-            AnyTask::TargetShape($t) => $body,
-        }
-    };
-}
-
-impl AnyTask {
-    /// The task `kind` with `config`'s options.
-    pub fn new(kind: TaskKind, config: &EnvConfig) -> Result<AnyTask> {
-        Ok(match kind {
-            TaskKind::RoofCrawl => AnyTask::RoofCrawl(Box::new(RoofCrawl::new(config)?)),
-            TaskKind::Gait => AnyTask::Gait(Box::new(GaitTask::new(config)?)),
-            TaskKind::TargetShape => AnyTask::TargetShape(Box::new(TargetShape::new(config)?)),
-        })
-    }
-}
-
-impl Task for AnyTask {
-    fn kind(&self) -> TaskKind {
-        each_task!(self, t => t.kind())
-    }
-    fn observation_space(&self) -> &BoxSpace {
-        each_task!(self, t => t.observation_space())
-    }
-    fn action_len(&self) -> usize {
-        each_task!(self, t => t.action_len())
-    }
-    fn reset(&mut self, rng: &mut Rng, obs: &mut [f32]) -> Result<()> {
-        each_task!(self, t => t.reset(rng, obs))
-    }
-    fn step(&mut self, voltages: &[f64], obs: &mut [f32]) -> Result<StepOutcome> {
-        each_task!(self, t => t.step(voltages, obs))
-    }
-    fn voltage_limits(&self) -> VoltageLimits {
-        each_task!(self, t => t.voltage_limits())
-    }
-    fn scene(&self) -> Scene {
-        each_task!(self, t => t.scene())
-    }
-    fn state(&self) -> TaskState {
-        each_task!(self, t => t.state())
-    }
-    fn restore(&mut self, state: &TaskState) -> Result<()> {
-        each_task!(self, t => t.restore(state))
-    }
-}
 
 /// The height window of environment frames (m): the ground, with room for the tallest arch
 /// and roof of the training courses.
@@ -93,7 +28,7 @@ pub(crate) fn entropy_seed() -> u64 {
 /// One environment.
 #[derive(Clone, Debug)]
 pub struct Env {
-    task: AnyTask,
+    task: BoxedTask,
     /// The task and options, to refuse snapshots of other environments.
     fingerprint: String,
     rng: Rng,
@@ -108,11 +43,11 @@ impl Env {
     /// The environment of task `kind` with `config`'s options; unseeded until the first
     /// `reset(Some(seed))` (an unseeded reset draws from entropy).
     pub fn new(kind: TaskKind, config: &EnvConfig) -> Result<Env> {
-        let task = AnyTask::new(kind, config)?;
+        let task = kind.build(config)?;
         let d = task.observation_space().len();
         Ok(Env {
             task,
-            fingerprint: format!("{kind:?} {config:?}"),
+            fingerprint: fingerprint(kind, config),
             rng: Rng::seed_from_u64(entropy_seed()),
             episode_steps: 0,
             voltages: Vec::new(),
@@ -128,8 +63,8 @@ impl Env {
     }
 
     /// The task.
-    pub fn task(&self) -> &AnyTask {
-        &self.task
+    pub fn task(&self) -> &dyn Task {
+        &*self.task
     }
 
     /// The observation space.
@@ -149,17 +84,17 @@ impl Env {
 
     /// A snapshot of everything that determines this environment's future (see
     /// [`super::snapshot`]).
-    pub fn snapshot(&self) -> Vec<u8> {
-        EnvSnapshot {
+    pub fn snapshot(&self) -> Result<Vec<u8>> {
+        Ok(EnvSnapshot {
             fingerprint: self.fingerprint.clone(),
             rng: self.rng.state(),
             started: self.started,
             ended: self.ended,
             episode_steps: self.episode_steps,
             last_obs: self.last_obs.clone(),
-            task: self.task.state(),
+            task: self.task.state()?,
         }
-        .to_bytes()
+        .to_bytes())
     }
 
     /// Restores a snapshot of an environment of the same task and options; on any error the
