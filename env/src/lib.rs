@@ -20,6 +20,9 @@
 #![warn(missing_docs)]
 
 pub mod beam;
+// The background calibration α(x)ᵀV: one representation for the controller and the
+// diagnostics (both depend on it; it depends on neither), public through `control`.
+mod calibration;
 pub mod control;
 pub mod diagnose;
 pub mod effects;

@@ -19,7 +19,6 @@
 
 mod bayes;
 mod bounds;
-mod calibration;
 mod episode;
 mod gauss_newton;
 mod gp;
@@ -29,9 +28,9 @@ mod shape_model;
 mod shape_on_plant;
 mod target_shape;
 
+pub use crate::calibration::{Calibration, CalibrationShot, NlmsOptions, DEFAULT_BINS};
 pub use bayes::{BayesOptions, BayesOutcome};
 pub use bounds::Bounds;
-pub use calibration::{Calibration, CalibrationShot, NlmsOptions, DEFAULT_BINS};
 pub use episode::{run_episode, EpisodeReport, Policy, Shielded};
 pub use gauss_newton::{minimize as gauss_newton, GaussNewtonOptions, GaussNewtonOutcome, LeastSquares};
 pub use roof::{roof_shifted, ArchFamily, CyclePrediction, Plan, PlannerMethod, RoofPlanner, RoofPlannerOptions};

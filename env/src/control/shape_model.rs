@@ -7,9 +7,9 @@
 //! x, `∂s/∂V = (∂C(s)/∂V) / (1 − ½ w'(s)²)` with `∂C(s)/∂V = ∫₀ˢ w' ∂w'/∂V ds` — integrated
 //! exactly by Gauss quadrature on the solver's element polynomials.
 
-use super::calibration::{Calibration, CalibrationShot};
 use crate::beam::element::GAUSS4;
 use crate::beam::{Perturbation, Sensitivity, Shape, ShapeProblem, ShapeSolver, SolverOptions};
+use crate::calibration::{Calibration, CalibrationShot};
 use crate::diagnose::predict::s_at_x;
 use crate::error::{Error, Result};
 use crate::robot::Robot;

@@ -3,8 +3,8 @@
 //! the plant shows (exact for the simulator, the camera's points for a rig), and, if asked,
 //! update the online calibration from that measurement (the paper's operation loop).
 
-use super::calibration::{Calibration, NlmsOptions, DEFAULT_BINS};
 use super::target_shape::{ShapeSolution, Target, TargetShapeController};
+use crate::calibration::{Calibration, NlmsOptions, DEFAULT_BINS};
 use crate::error::{Error, Result};
 use crate::plant::{Plant, Profile};
 

@@ -14,9 +14,9 @@
 
 use super::bayes::{self, BayesOptions};
 use super::bounds::Bounds;
-use super::calibration::Calibration;
 use super::gauss_newton::{self, GaussNewtonOptions, LeastSquares};
 use super::shape_model::ShapeModel;
+use crate::calibration::Calibration;
 use crate::error::{Error, Result};
 use crate::math::rng::Rng;
 use crate::robot::Robot;

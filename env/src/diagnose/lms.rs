@@ -1,59 +1,35 @@
 //! The design paper's background calibration `ŷ = ỹ + α(x)ᵀV`, fitted by least squares on
 //! the train residual: the generic baseline that lowers the error without naming anything,
-//! and a catch-all on top of the physics. `α` is piecewise constant on bins of x.
+//! and a catch-all on top of the physics. `α` is piecewise constant on bins of x: the
+//! controller's [`Calibration`] with its ridge fit, applied to a [`Dataset`].
 
 use super::dataset::Dataset;
-use crate::math::dense;
-use nalgebra::{DMatrix, DVector, DVectorView};
+use crate::calibration::Calibration;
+use crate::error::Result;
 
 /// Number of x bins of α.
 pub const BINS: usize = 25;
 
-/// A fitted `α(x)`: per bin, one coefficient per actuator (m/V).
+/// A fitted `α(x)` on [`BINS`] bins: per bin, one coefficient per actuator (m/V).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Lms {
-    length: f64,
-    alpha: Vec<Vec<f64>>,
-}
-
-fn bin(x: f64, length: f64) -> usize {
-    ((x / length * BINS as f64).floor().max(0.0) as usize).min(BINS - 1)
-}
+pub struct Lms(Calibration);
 
 impl Lms {
-    /// Fits α to `residual` on the points of `data` selected by `mask`: per bin, the ridge
-    /// regularised normal equations `(VᵀV + ρI) α = Vᵀr` (`ρ` = 10⁻⁶ of the trace, at least
-    /// 10⁻⁶ V², so bins with few or degenerate voltages stay finite), solved by Cholesky; a bin
-    /// without points keeps α = 0.
-    pub fn fit(data: &Dataset, residual: &[f64], length: f64, mask: Option<&[bool]>) -> Lms {
-        let n = data.volts.first().map_or(0, |v| v.len());
-        let mut normal = vec![DMatrix::<f64>::zeros(n, n); BINS];
-        let mut rhs = vec![DVector::<f64>::zeros(n); BINS];
-        for i in (0..data.len()).filter(|&i| mask.is_none_or(|m| m[i])) {
-            let k = bin(data.x[i], length);
-            let v = DVectorView::from_slice(&data.volts[data.shot_of[i]], n);
-            normal[k].ger(1.0, &v, &v, 1.0);
-            rhs[k].axpy(residual[i], &v, 1.0);
-        }
-        let alpha = normal
-            .into_iter()
-            .zip(&rhs)
-            .map(|(a, b)| {
-                let ridge = 1e-6 * a.trace().max(1.0);
-                dense::solve_spd(a + DMatrix::identity(n, n) * ridge, b).map_or(vec![0.0; n], |x| x.as_slice().to_vec())
-            })
-            .collect();
-        Lms { length, alpha }
+    /// Fits α to `residual` on the points of `data` selected by `mask` by
+    /// [`Calibration::fit_ridge`]: per bin `(VᵀV + ρI) α = Vᵀr` (`ρ` = 10⁻⁶ of the trace, at
+    /// least 10⁻⁶ V², so bins with few or degenerate voltages stay finite), solved by
+    /// Cholesky; a bin without points keeps α = 0.
+    pub fn fit(data: &Dataset, residual: &[f64], length: f64, mask: Option<&[bool]>) -> Result<Lms> {
+        let actuators = data.volts.first().map_or(0, |v| v.len());
+        let points = (0..data.len())
+            .filter(|&i| mask.is_none_or(|m| m[i]))
+            .map(|i| (data.x[i], data.volts[data.shot_of[i]].as_slice(), residual[i]));
+        Calibration::fit_ridge(length, BINS, actuators, points).map(Lms)
     }
 
     /// The correction `α(x)ᵀV` of every point of `data` (m).
     pub fn correction(&self, data: &Dataset) -> Vec<f64> {
-        (0..data.len())
-            .map(|i| {
-                let a = &self.alpha[bin(data.x[i], self.length)];
-                a.iter().zip(&data.volts[data.shot_of[i]]).map(|(x, v)| x * v).sum()
-            })
-            .collect()
+        (0..data.len()).map(|i| self.0.correction(data.x[i], &data.volts[data.shot_of[i]])).collect()
     }
 }
 
@@ -83,15 +59,15 @@ mod tests {
         let data = Dataset::new(&m, 5).unwrap();
         let residual: Vec<f64> = (0..data.len())
             .map(|i| {
-                let k = bin(data.x[i], length);
+                let k = ((data.x[i] / length * BINS as f64).floor() as usize).min(BINS - 1);
                 (0..5).map(|p| truth(k, p) * data.volts[data.shot_of[i]][p]).sum()
             })
             .collect();
-        let lms = Lms::fit(&data, &residual, length, None);
+        let lms = Lms::fit(&data, &residual, length, None).unwrap();
         for k in 0..BINS {
             for p in 0..5 {
                 let want = if k < 20 { truth(k, p) } else { 0.0 };
-                let got = lms.alpha[k][p];
+                let got = lms.0.alpha(k)[p];
                 assert!((got - want).abs() <= 1e-4 * want.abs() + 1e-15, "bin {k} actuator {p}: {got} vs {want}");
             }
         }

@@ -264,7 +264,7 @@ fn ranked(c: &Candidate, round: &[Candidate], floor: f64) -> RankedEffect {
 fn with_lms(inp: &mut Inputs, stack: &EffectStack) -> Result<(Errors, f64)> {
     let (train_mask, test_mask) = masks(inp);
     let (r, sse) = residuals(inp.train_pred, inp.train, stack, Some(&train_mask))?;
-    let lms = Lms::fit(inp.train, &r, inp.robot.length(), Some(&train_mask));
+    let lms = Lms::fit(inp.train, &r, inp.robot.length(), Some(&train_mask))?;
     let c = lms.correction(inp.train);
     let sq = |r: &[f64], c: &[f64], m: &[bool]| -> f64 {
         (0..r.len()).filter(|&i| m[i]).map(|i| (r[i] - c[i]) * (r[i] - c[i])).sum()

@@ -1,9 +1,10 @@
 //! The design paper's background calibration `ŷ(x, V) = ỹ(x, V) + α(x)ᵀV`: a correction
 //! linear in the voltages, with coefficients that depend on the position along the floor.
 //!
-//! `α(x)` is piecewise constant on `bins` equal bins of x over the robot's length (the same
-//! representation as the diagnostics' baseline, [`crate::diagnose::lms`]); each bin holds one
-//! coefficient per actuator (m/V). Two ways to fit it from residuals `Δy = y_measured − ỹ`:
+//! `α(x)` is piecewise constant on `bins` equal bins of x over the robot's length; each bin
+//! holds one coefficient per actuator (m/V). The controller ([`crate::control`], which
+//! re-exports these types) and the diagnostics' catch-all baseline ([`crate::diagnose`]) both
+//! use this one representation. Three ways to fit it from residuals `Δy = y_measured − ỹ`:
 //!
 //! - **Prior calibration** ([`Calibration::fit_batch`]): batch least squares over reference
 //!   shots, per bin `min ‖Σ (αᵀV − Δy)²‖`, solved as the *minimum-norm* least-squares solution
@@ -22,9 +23,13 @@
 //!   alone. NLMS tracks a drift with a time constant of about `1/η` updates of a bin in the
 //!   excited directions (`η = 0.2` by default: a 5-shot memory); it keeps no covariance, so
 //!   its cost is `O(bins·n)` per shot.
+//! - **Ridge fit** ([`Calibration::fit_ridge`]), the diagnostics' baseline: per bin
+//!   `(Σ V Vᵀ + ρI) α = Σ V Δy` with `ρ` = 10⁻⁶ of the trace (at least 10⁻⁶ V²), so bins
+//!   with few or degenerate voltages stay finite on noisy data with many shots.
 
 use crate::error::{Error, Result};
-use nalgebra::{DMatrix, SymmetricEigen};
+use crate::math::dense;
+use nalgebra::{DMatrix, DVector, DVectorView, SymmetricEigen};
 
 /// Default number of x bins of α (the diagnostics use the same).
 pub const DEFAULT_BINS: usize = 25;
@@ -163,26 +168,53 @@ impl Calibration {
         if shots.is_empty() {
             return Err(Error::invalid("calibration shots", "none given; prior calibration needs at least one"));
         }
-        let n = actuators;
-        let mut gram = vec![DMatrix::<f64>::zeros(n, n); bins];
-        let mut rhs = vec![vec![0.0; n]; bins];
         for (index, shot) in shots.iter().enumerate() {
-            shot.validate(n, index)?;
-            for (&x, &r) in shot.x.iter().zip(&shot.residual) {
-                let k = c.bin(x);
-                for p in 0..n {
-                    rhs[k][p] += shot.volts[p] * r;
-                    for q in 0..n {
-                        gram[k][(p, q)] += shot.volts[p] * shot.volts[q];
-                    }
-                }
-            }
+            shot.validate(actuators, index)?;
         }
-        for k in 0..bins {
-            let alpha = minimum_norm_solution(&gram[k], &rhs[k]);
-            c.alpha[k * n..(k + 1) * n].copy_from_slice(&alpha);
+        let points = shots.iter().flat_map(|s| s.x.iter().zip(&s.residual).map(|(&x, &r)| (x, s.volts.as_slice(), r)));
+        let (gram, rhs) = c.normal_equations(points);
+        for (k, (a, b)) in gram.iter().zip(&rhs).enumerate() {
+            c.alpha[k * actuators..(k + 1) * actuators].copy_from_slice(&minimum_norm_solution(a, b.as_slice()));
         }
         Ok(c)
+    }
+
+    /// The diagnostics' baseline: the ridge-regularised least-squares `α` of `points`
+    /// (`(x, volts, residual)`, volts of `actuators` entries, all finite), bin by bin (see the
+    /// module documentation); a bin without points, or one whose system is not solvable,
+    /// keeps `α = 0`.
+    pub fn fit_ridge<'a>(
+        length: f64,
+        bins: usize,
+        actuators: usize,
+        points: impl Iterator<Item = (f64, &'a [f64], f64)>,
+    ) -> Result<Calibration> {
+        let mut c = Calibration::zero(length, bins, actuators)?;
+        let (gram, rhs) = c.normal_equations(points);
+        for (k, (a, b)) in gram.into_iter().zip(&rhs).enumerate() {
+            let ridge = 1e-6 * a.trace().max(1.0);
+            if let Some(alpha) = dense::solve_spd(a + DMatrix::identity(actuators, actuators) * ridge, b) {
+                c.alpha[k * actuators..(k + 1) * actuators].copy_from_slice(alpha.as_slice());
+            }
+        }
+        Ok(c)
+    }
+
+    /// Per bin, `Σ V Vᵀ` and `Σ V Δy` over `points` (`(x, volts, residual)`).
+    fn normal_equations<'a>(
+        &self,
+        points: impl Iterator<Item = (f64, &'a [f64], f64)>,
+    ) -> (Vec<DMatrix<f64>>, Vec<DVector<f64>>) {
+        let n = self.actuators;
+        let mut gram = vec![DMatrix::<f64>::zeros(n, n); self.bins];
+        let mut rhs = vec![DVector::<f64>::zeros(n); self.bins];
+        for (x, volts, residual) in points {
+            let k = self.bin(x);
+            let v = DVectorView::from_slice(volts, n);
+            gram[k].ger(1.0, &v, &v, 1.0);
+            rhs[k].axpy(residual, &v, 1.0);
+        }
+        (gram, rhs)
     }
 
     /// Online calibration: one normalised-LMS step per bin the shot's points fall in, on the
