@@ -32,6 +32,8 @@ pub trait LimitsExt {
     fn request_timeout(&self) -> Duration;
     /// The owner grace.
     fn owner_grace(&self) -> Duration;
+    /// The reconnect grace.
+    fn reconnect_grace(&self) -> Duration;
 }
 
 impl LimitsExt for Limits {
@@ -54,6 +56,7 @@ impl LimitsExt for Limits {
             ("idle_timeout_s", self.idle_timeout_s),
             ("request_timeout_s", self.request_timeout_s),
             ("owner_grace_s", self.owner_grace_s),
+            ("reconnect_grace_s", self.reconnect_grace_s),
         ] {
             if !(v.is_finite() && v > 0.0 && v < 1e9) {
                 return Err(RemoteError::config(
@@ -75,6 +78,10 @@ impl LimitsExt for Limits {
 
     fn owner_grace(&self) -> Duration {
         Duration::from_secs_f64(self.owner_grace_s)
+    }
+
+    fn reconnect_grace(&self) -> Duration {
+        Duration::from_secs_f64(self.reconnect_grace_s)
     }
 }
 

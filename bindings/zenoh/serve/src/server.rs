@@ -38,7 +38,6 @@ struct Entry {
 /// What the control thread is asked to do.
 enum Control {
     Make(Box<Job>),
-    ClientGone(u64),
     Stop,
 }
 
@@ -50,6 +49,10 @@ struct Inner {
     spec: ServerSpec,
     groups: Mutex<HashMap<u64, Entry>>,
     alive_clients: Mutex<HashSet<u64>>,
+    /// Clients whose token disappeared, and when: reaped after the reconnect grace unless
+    /// the token came back (a TLS link can drop and be re-established at once; see
+    /// [`Inner::on_liveliness`]).
+    departed: Mutex<HashMap<u64, Instant>>,
     /// Threads of removed groups, joined when they finish.
     retired: Mutex<Vec<JoinHandle<()>>>,
     shutting_down: AtomicBool,
@@ -171,15 +174,25 @@ impl Inner {
         }
     }
 
+    /// A client's token appeared or disappeared. A disappearance is not yet a death: Zenoh
+    /// drops a link on a transport error (zenoh-link-tls 1.10 sometimes fails a live TLS
+    /// link with "TX task failed: handshake not complete" while other clients handshake)
+    /// and re-establishes it within milliseconds, the token with it. So the client is
+    /// only marked departed; [`reap`] closes its groups if it stays away for the
+    /// reconnect grace.
     fn on_liveliness(&self, sample: &Sample) {
         let Some(client) = keys::client_of_token(sample.key_expr().as_str()) else { return };
         match sample.kind() {
             SampleKind::Put => {
                 lock(&self.alive_clients).insert(client);
+                if lock(&self.departed).remove(&client).is_some() {
+                    tracing::info!(client = format!("{client:016x}"), "client back within the reconnect grace");
+                }
             }
             SampleKind::Delete => {
                 lock(&self.alive_clients).remove(&client);
-                let _ = self.control.send(Control::ClientGone(client));
+                lock(&self.departed).entry(client).or_insert_with(Instant::now);
+                tracing::debug!(client = format!("{client:016x}"), "client token gone");
             }
         }
     }
@@ -279,24 +292,53 @@ fn confirm_alive(inner: &Inner, client: u64) -> bool {
     found
 }
 
-/// Closes groups whose owner is gone (or never appeared) or that sat idle too long, and
-/// joins the threads of removed groups that have finished.
+/// Clients whose token has been gone for the reconnect grace and has not come back (asked
+/// of the network once more): they are gone.
+fn gone_for_good(inner: &Inner) -> Vec<u64> {
+    let grace = inner.limits.reconnect_grace();
+    let due: Vec<u64> =
+        lock(&inner.departed).iter().filter(|(_, since)| since.elapsed() >= grace).map(|(c, _)| *c).collect();
+    due.into_iter()
+        .filter(|&client| {
+            let back = confirm_alive(inner, client);
+            lock(&inner.departed).remove(&client);
+            !back
+        })
+        .collect()
+}
+
+/// Closes groups whose owner is gone (its token away past the reconnect grace, or never
+/// seen within the owner grace) or that sat idle too long, and joins the threads of removed
+/// groups that have finished.
 fn reap(inner: &Inner) {
+    for client in gone_for_good(inner) {
+        let owned: Vec<u64> =
+            lock(&inner.groups).values().filter(|e| e.shared.owner == client).map(|e| e.shared.id).collect();
+        if !owned.is_empty() {
+            tracing::info!(client = format!("{client:016x}"), groups = owned.len(), "client gone: reaping its groups");
+        }
+        owned.into_iter().for_each(|g| inner.remove(g, CloseReason::OwnerGone));
+    }
+    // Owners never seen (a client that died before the server heard of it); a departed one
+    // waits for its reconnect grace above.
     let unseen: HashSet<u64> = {
         let alive = lock(&inner.alive_clients);
+        let departed = lock(&inner.departed);
         let groups = lock(&inner.groups);
         let grace = inner.limits.owner_grace();
         groups
             .values()
             .filter(|e| e.shared.created.elapsed() > grace)
             .map(|e| e.shared.owner)
-            .filter(|o| !alive.contains(o))
+            .filter(|o| !alive.contains(o) && !departed.contains_key(o))
             .collect()
     };
     for client in unseen {
         confirm_alive(inner, client);
     }
-    let alive = lock(&inner.alive_clients).clone();
+    let mut spared = lock(&inner.alive_clients).clone();
+    spared.extend(lock(&inner.departed).keys());
+    let alive = spared;
     let doomed: Vec<(u64, CloseReason)> = lock(&inner.groups)
         .values()
         .filter_map(|e| {
@@ -329,18 +371,6 @@ fn control_loop(inner: Arc<Inner>, rx: Receiver<Control>) {
             Ok(Control::Make(job)) => {
                 let result = make(&inner, &job);
                 answer(&job.query, &job.header, result);
-            }
-            Ok(Control::ClientGone(client)) => {
-                let owned: Vec<u64> =
-                    lock(&inner.groups).values().filter(|e| e.shared.owner == client).map(|e| e.shared.id).collect();
-                if !owned.is_empty() {
-                    tracing::info!(
-                        client = format!("{client:016x}"),
-                        groups = owned.len(),
-                        "client gone: reaping its groups"
-                    );
-                }
-                owned.into_iter().for_each(|g| inner.remove(g, CloseReason::OwnerGone));
             }
             Ok(Control::Stop) | Err(mpsc::RecvTimeoutError::Disconnected) => break,
             Err(mpsc::RecvTimeoutError::Timeout) => {}
@@ -394,6 +424,7 @@ impl Server {
             spec,
             groups: Mutex::new(HashMap::new()),
             alive_clients: Mutex::new(HashSet::new()),
+            departed: Mutex::new(HashMap::new()),
             retired: Mutex::new(Vec::new()),
             shutting_down: AtomicBool::new(false),
             control,

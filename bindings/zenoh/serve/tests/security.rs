@@ -164,11 +164,12 @@ fn tls_credentials_and_access_control_admit_only_who_they_should() {
     secured_server_admits_only_who_it_should(false);
 }
 
-/// Known bug (issue 10, open): while refused clients try to connect, the server sometimes
-/// closes the authenticated trainer's group (2 of 4 runs on 2026-12-16, within 8 s, so not the
-/// 10 s owner grace). Run with `--ignored` when working on it.
+/// Issue 10's bug, fixed: while refused clients handshake, zenoh-link-tls 1.10 sometimes fails
+/// the trainer's live TLS link on the server ("TX task failed: handshake not complete"); Zenoh
+/// reconnects it within milliseconds and the trainer's liveliness token comes back, but the
+/// server used to reap its groups on the token's first disappearance. Now a client keeps its
+/// groups for the reconnect grace (2 s).
 #[test]
-#[ignore = "known bug, issue 10: a secured client's group is sometimes closed while refused clients connect"]
 fn refused_clients_do_not_disturb_an_admitted_ones_group() {
     secured_server_admits_only_who_it_should(true);
 }

@@ -63,6 +63,10 @@ pub struct LimitsSpec {
     /// A group whose owner's liveliness token is not seen this long after it was made is
     /// closed (s): the owner died before the server heard of it.
     pub owner_grace_s: f64,
+    /// A client whose liveliness token disappeared keeps its groups this long, and loses
+    /// them only if the token has not come back (s): Zenoh re-establishes a dropped link
+    /// within milliseconds, and a client is not dead because its link flapped.
+    pub reconnect_grace_s: f64,
 }
 
 impl Default for LimitsSpec {
@@ -76,6 +80,7 @@ impl Default for LimitsSpec {
             request_timeout_s: 30.0,
             queue_per_group: 8,
             owner_grace_s: 10.0,
+            reconnect_grace_s: 2.0,
         }
     }
 }
