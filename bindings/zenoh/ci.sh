@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds and runs every test of the Zenoh layer: the Rust crates (wire codec with its
 # million-payload mutation test, settings, client, server across process boundaries: protocol,
-# reaping, restart, shutdown, timeouts, TLS/credentials/access control) and the Python remote
+# reaping, restart, shutdown, timeouts, TLS/credentials/access control; the robot rig:
+# inchworm-rig-sim, ZenohRobot, `inchworm replay --robot zenoh:<id>`) and the Python remote
 # client against a real server (bit-identical rollouts, SB3, scale-out when run as root).
 # Fails if any test fails.
 #
@@ -27,9 +28,11 @@ PROFILE=(
     --config 'profile.zenoh-ci.package.inchworm.opt-level=3'
     --profile zenoh-ci
 )
-CRATES=(-p inchworm-wire -p inchworm-zenoh -p inchworm-serve)
+CRATES=(-p inchworm-wire -p inchworm-zenoh -p inchworm-serve -p inchworm-rig)
 
 echo "== Zenoh layer: Rust tests (profile zenoh-ci, target $TARGET)"
+# The rig's replay test runs the core CLI from the same directory as its helper.
+cargo build --locked "${PROFILE[@]}" -p inchworm --bins
 cargo test --locked "${PROFILE[@]}" "${CRATES[@]}"
 cargo build --locked "${PROFILE[@]}" -p inchworm-serve --bins
 

@@ -23,6 +23,7 @@ mod export;
 mod file_robot;
 mod interlock;
 mod log;
+mod pipe_robot;
 mod replay;
 mod session;
 mod twin;
@@ -34,6 +35,10 @@ pub use interlock::{EStop, InterlockSettings, Interlocked, Intervention, Interve
 pub use log::{
     read_log, CommandRecord, FaultRecord, FrameRecord, LogRecord, Logged, RampRecord, ReadLog, SessionLog,
     SessionRecord,
+};
+pub use pipe_robot::{
+    find_helper, read_message, write_message, EStopRelay, PipeError, PipeInfo, PipeReply, PipeReport, PipeRequest,
+    PipeRobot, PipeRoof, PipeState, PipeTimeouts, PIPE_VERSION,
 };
 pub use replay::{replay, ReplaySummary, StepSummary};
 pub use session::{roof_crawl_on_twin, TwinConfig, TwinStack};

@@ -5,7 +5,8 @@ use crate::robot_of;
 use clap::Args;
 use inchworm::control::{RoofPlannerOptions, RoofPolicy};
 use inchworm::hardware::{
-    replay, FileRobot, InterlockSettings, Interlocked, Logged, SessionLog, SimulatedRobot, StepSummary, TwinConfig,
+    find_helper, replay, EStopRelay, FileRobot, InterlockSettings, Interlocked, Logged, PipeRobot, PipeTimeouts,
+    SessionLog, SimulatedRobot, StepSummary, TwinConfig,
 };
 use inchworm::plant::Plant;
 use inchworm::rl::{tallest_arch, ActionMode, EnvConfig, RoofCrawl, Task};
@@ -19,7 +20,8 @@ pub struct ReplayArgs {
     #[arg(long, default_value = "model")]
     pub controller: String,
     /// The robot: `sim` (the in-process twin), `file:LOG.mcap` (a recorded session), or
-    /// `zenoh:<id>` (a rig; not available in this build)
+    /// `zenoh:<id>[@ENDPOINT]` (a rig over Zenoh, through the `inchworm-robot-zenoh` helper;
+    /// the endpoint defaults to INCHWORM_CONNECT, else tcp/127.0.0.1:7448)
     #[arg(long, default_value = "sim")]
     pub robot: String,
     /// The course: `paper_step`, `open`, or a roof file (TOML)
@@ -68,23 +70,47 @@ pub fn run(a: ReplayArgs) -> inchworm::Result<()> {
     }
     let robot = robot_of(a.robot_file.as_deref())?;
     match a.robot.as_str() {
-        "sim" => replay_on(twin(&a, &robot)?, &a, &robot),
+        "sim" => replay_on(twin(&a, &robot)?, &a, &robot, EStopRelay::default()),
         other if other.starts_with("file:") => {
-            replay_on(FileRobot::open(std::path::Path::new(&other[5..]))?, &a, &robot)
+            replay_on(FileRobot::open(std::path::Path::new(&other[5..]))?, &a, &robot, EStopRelay::default())
         }
         other if other.starts_with("zenoh:") => {
-            Err(Error::unsupported(other, "replay in this build (the Zenoh robot is not built yet)"))
+            let rig = zenoh_rig(&other[6..])?;
+            let relay = rig.estop_relay();
+            replay_on(rig, &a, &robot, relay)
         }
         other => Err(Error::invalid("--robot", format!("'{other}' is not sim, file:LOG.mcap or zenoh:<id>"))),
     }
 }
 
-/// The replay on `plant`, behind the interlocks and the log.
-fn replay_on<P: Plant>(plant: P, a: &ReplayArgs, robot: &inchworm::robot::Robot) -> inchworm::Result<()> {
+/// The rig `ID[@ENDPOINT]` through the `inchworm-robot-zenoh` helper (the core links no
+/// transport).
+fn zenoh_rig(spec: &str) -> inchworm::Result<PipeRobot> {
+    let (id, endpoint) = spec.split_once('@').map_or((spec, None), |(i, e)| (i, Some(e)));
+    if id.is_empty() || endpoint == Some("") {
+        return Err(Error::invalid("--robot", format!("'zenoh:{spec}' must be zenoh:<id> or zenoh:<id>@<endpoint>")));
+    }
+    let helper = find_helper("inchworm-robot-zenoh")?;
+    let mut args = vec![id.to_string()];
+    if let Some(e) = endpoint {
+        args.extend(["--connect".to_string(), e.to_string()]);
+    }
+    PipeRobot::spawn(&helper, &args, PipeTimeouts::default())
+}
+
+/// The replay on `plant`, behind the interlocks and the log; `estop` gets the interlocks'
+/// e-stop (a rig's e-stop topic presses it).
+fn replay_on<P: Plant>(
+    plant: P,
+    a: &ReplayArgs,
+    robot: &inchworm::robot::Robot,
+    estop: EStopRelay,
+) -> inchworm::Result<()> {
     let log = SessionLog::create(&a.log)?;
     let logged = Logged::new(plant, log.clone())?;
     let settings = InterlockSettings { slew_v_per_s: a.slew_limit, ..InterlockSettings::default() };
     let safe = Interlocked::new(logged, settings)?.with_observer(log.observer());
+    estop.connect(safe.estop());
     let config = EnvConfig::from_json(&serde_json::json!({ "course": a.course }).to_string())?;
     let mut task = RoofCrawl::with_plant(&config, safe, tallest_arch(robot)?)?;
     let mut policy =
