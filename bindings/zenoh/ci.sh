@@ -49,3 +49,6 @@ if [ "${INCHWORM_EXTENSION_BUILT:-0}" != 1 ]; then
 fi
 INCHWORM_SERVE_BIN="$TARGET/zenoh-ci/inchworm-serve" INCHWORM_REMOTE_REQUIRED=1 \
     "$VENV/bin/python" -m pytest -q tests/test_remote.py tests/test_remote_scaleout.py
+# The rig's DAQ bridge example, dry-run, driven by the core CLI through inchworm-robot-zenoh.
+INCHWORM_CLI_BIN="$TARGET/zenoh-ci/inchworm" "$VENV/bin/python" -m pytest -q -p no:cacheprovider \
+    bindings/zenoh/rig/examples/test_daq_bridge.py

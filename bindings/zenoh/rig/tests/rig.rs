@@ -182,3 +182,33 @@ fn malformed_commands_get_typed_refusals_and_the_rig_keeps_serving() {
     robot.ramp(Ramp::to(&[100.0; 5]), &mut |_| {}).unwrap();
     assert_eq!(robot.voltages(), &[100.0; 5]);
 }
+
+#[test]
+fn a_put_on_the_estop_key_presses_the_interlocks_estop() {
+    let rig = RigProcess::start("button", &[]);
+    // The button: its own session, listening; the replay connects to the rig and to it
+    // (peers do not forward one another's messages).
+    let button_endpoint = format!("tcp/127.0.0.1:{}", free_port());
+    let button = inchworm_zenoh::NetworkSettings { listen: Some(vec![button_endpoint.clone()]), ..Default::default() };
+    let session = zenoh::open(button.zenoh_config(inchworm_zenoh::Side::Server).unwrap()).wait().unwrap();
+    let mut options = options(&rig.endpoint);
+    options.network.connect = Some(vec![rig.endpoint.clone(), button_endpoint]);
+    let robot = inchworm_rig::ZenohRobot::connect("button", options).unwrap();
+    let mut safe = inchworm::hardware::Interlocked::new(robot, Default::default()).unwrap();
+    let estop = safe.estop();
+    safe.inner_mut().watch_estop(estop.clone()).unwrap();
+    safe.ramp(Ramp::to(&[300.0; 5]), &mut |_| {}).unwrap();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !estop.is_pressed() {
+        // Put until the subscription has reached this session (declarations travel too).
+        session.put(rig_key("button", "estop"), "pressed by the test").wait().unwrap();
+        assert!(Instant::now() < deadline, "the e-stop was never pressed");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // The next target is refused: the robot ramps to 0 V instead.
+    let mut last = Vec::new();
+    let _ = safe.ramp(Ramp::to(&[400.0; 5]), &mut |s| last = s.voltages.to_vec());
+    assert_eq!(safe.counts().get(&inchworm::hardware::InterventionKind::EStop), Some(&1), "{:?}", safe.counts());
+    assert!(last.iter().all(|v| v.abs() <= 300.0), "no voltage grew after the e-stop: {last:?}");
+    assert_eq!(safe.inner().voltages(), &[0.0; 5]);
+}
