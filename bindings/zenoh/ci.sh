@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds and runs every test of the Zenoh layer: the Rust crates (wire codec with its
 # million-payload mutation test, settings, client, server across process boundaries: protocol,
-# reaping, restart, shutdown, timeouts, TLS/credentials/access control) and the Python remote
+# reaping, restart, shutdown, timeouts, TLS/credentials/access control; the robot rig:
+# inchworm-rig-sim, ZenohRobot, `inchworm replay --robot zenoh:<id>`) and the Python remote
 # client against a real server (bit-identical rollouts, SB3, scale-out when run as root).
 # Fails if any test fails.
 #
@@ -27,9 +28,11 @@ PROFILE=(
     --config 'profile.zenoh-ci.package.inchworm.opt-level=3'
     --profile zenoh-ci
 )
-CRATES=(-p inchworm-wire -p inchworm-zenoh -p inchworm-serve)
+CRATES=(-p inchworm-wire -p inchworm-zenoh -p inchworm-serve -p inchworm-rig)
 
 echo "== Zenoh layer: Rust tests (profile zenoh-ci, target $TARGET)"
+# The rig's replay test runs the core CLI from the same directory as its helper.
+cargo build --locked "${PROFILE[@]}" -p inchworm --bins
 cargo test --locked "${PROFILE[@]}" "${CRATES[@]}"
 cargo build --locked "${PROFILE[@]}" -p inchworm-serve --bins
 
@@ -46,3 +49,6 @@ if [ "${INCHWORM_EXTENSION_BUILT:-0}" != 1 ]; then
 fi
 INCHWORM_SERVE_BIN="$TARGET/zenoh-ci/inchworm-serve" INCHWORM_REMOTE_REQUIRED=1 \
     "$VENV/bin/python" -m pytest -q tests/test_remote.py tests/test_remote_scaleout.py
+# The rig's DAQ bridge example, dry-run, driven by the core CLI through inchworm-robot-zenoh.
+INCHWORM_CLI_BIN="$TARGET/zenoh-ci/inchworm" "$VENV/bin/python" -m pytest -q -p no:cacheprovider \
+    bindings/zenoh/rig/examples/test_daq_bridge.py
