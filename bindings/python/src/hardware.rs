@@ -3,10 +3,15 @@
 
 use crate::errors::IntoPyResult;
 use crate::single::outcome_dict;
-use inchworm::hardware::{roof_crawl_on_twin, InterlockSettings, SessionLog, TwinConfig, TwinStack};
+use inchworm::hardware::{
+    roof_crawl_on_robot, twin_for_env, FrameSource, InterlockSettings, SessionLog, TrueView, TwinConfig, TwinStack,
+    VisionMeasurement,
+};
 use inchworm::math::Rng;
+use inchworm::render::camera::{render_camera_frame as render_frame, CameraScene, CameraSetup};
 use inchworm::rl::{voltages_of, EnvConfig, RoofCrawl, Task};
-use numpy::{IntoPyArray, PyArray1, PyReadonlyArray1};
+use numpy::ndarray::{Array2, Array3};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -26,16 +31,30 @@ impl NativeTwinSession {
     /// `NativeTwinSession(options_json, twin_json, log_path, slew_v_per_s=5000)`: the
     /// environment's options (as for `RoofCrawl`), the twin's settings (see
     /// `inchworm.hardware.SimulatedRobot`), the MCAP log to write, the interlocks' slew limit.
+    /// `frame_source`, if given, is a camera of Python's: called as
+    /// `frame_source(underside_m, thickness_m, t_s)` with the true underside (world, an
+    /// (n, 2) float64 array) of every frame, it returns `(back_x_m, points_m)` — the measured
+    /// back end and underside (body frame, (k, 2)) — e.g. a renderer and `inchworm.vision`.
     #[new]
-    #[pyo3(signature = (options_json, twin_json, log_path, slew_v_per_s=5000.0))]
-    fn new(options_json: &str, twin_json: &str, log_path: &str, slew_v_per_s: f64) -> PyResult<Self> {
+    #[pyo3(signature = (options_json, twin_json, log_path, slew_v_per_s=5000.0, frame_source=None))]
+    fn new(
+        options_json: &str,
+        twin_json: &str,
+        log_path: &str,
+        slew_v_per_s: f64,
+        frame_source: Option<Py<PyAny>>,
+    ) -> PyResult<Self> {
         let config = EnvConfig::from_json(options_json).py()?;
         let twin: TwinConfig =
             serde_json::from_str(twin_json).map_err(|e| PyValueError::new_err(format!("twin settings: {e}")))?;
         let robot = config.load_robot().py()?;
         let settings = InterlockSettings { slew_v_per_s, ..InterlockSettings::default() };
+        let mut robot_twin = twin_for_env(&config, &robot, &twin).py()?;
+        if let Some(source) = frame_source {
+            robot_twin.set_frame_source(std::sync::Arc::new(PythonCamera(source)));
+        }
         let (task, log) =
-            roof_crawl_on_twin(&config, &robot, &twin, (std::path::Path::new(log_path), settings)).py()?;
+            roof_crawl_on_robot(&config, &robot, robot_twin, (std::path::Path::new(log_path), settings)).py()?;
         Ok(NativeTwinSession { task, log })
     }
 
@@ -78,4 +97,70 @@ impl NativeTwinSession {
     fn close(&self) -> PyResult<()> {
         self.log.close().py()
     }
+}
+
+/// A Python callable as the twin's camera (see `NativeTwinSession`'s `frame_source`).
+struct PythonCamera(Py<PyAny>);
+
+impl FrameSource for PythonCamera {
+    fn measure(&self, view: &TrueView<'_>) -> inchworm::Result<VisionMeasurement> {
+        let failed = |e: PyErr| inchworm::Error::invalid("the Python frame source", e.to_string());
+        Python::attach(|py| {
+            let underside = points_array(py, view.underside).map_err(failed)?;
+            let out = self.0.bind(py).call1((underside, view.thickness, view.t_s)).map_err(failed)?;
+            let (back_x, points): (f64, PyReadonlyArray2<'_, f64>) = out.extract().map_err(|e: PyErr| failed(e))?;
+            let points = points_of(&points).map_err(failed)?;
+            Ok(VisionMeasurement { back_x, points })
+        })
+    }
+}
+
+/// `points` as an (n, 2) float64 array.
+fn points_array<'py>(py: Python<'py>, points: &[(f64, f64)]) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let flat: Vec<f64> = points.iter().flat_map(|p| [p.0, p.1]).collect();
+    let a = Array2::from_shape_vec((points.len(), 2), flat).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok(a.into_pyarray(py))
+}
+
+/// The rows of an (n, 2) array as points.
+fn points_of(a: &PyReadonlyArray2<'_, f64>) -> PyResult<Vec<(f64, f64)>> {
+    let view = a.as_array();
+    if view.ncols() != 2 {
+        return Err(PyValueError::new_err(format!("points must have shape (n, 2), got {:?}", view.shape())));
+    }
+    Ok(view.rows().into_iter().map(|r| (r[0], r[1])).collect())
+}
+
+/// `camera_setup_json(setup_json="{}")`: the camera setup with every default filled in
+/// (see `inchworm::render::camera::CameraSetup`), as JSON.
+#[pyfunction]
+#[pyo3(signature = (setup_json="{}"))]
+pub fn camera_setup_json(setup_json: &str) -> PyResult<String> {
+    let setup = CameraSetup::from_json(setup_json).py()?;
+    serde_json::to_string(&setup).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// `render_camera_frame(underside_m, thickness_m, roof_m=None, setup_json="{}")`: the
+/// frame a bench camera takes of the strip (world underside, an (n, 2) array in m), the
+/// floor, the roof line ((k, 2), m) and the calibration marks: an (H, W, 3) uint8 array.
+#[pyfunction]
+#[pyo3(signature = (underside_m, thickness_m, roof_m=None, setup_json="{}"))]
+pub fn render_camera_frame<'py>(
+    py: Python<'py>,
+    underside_m: PyReadonlyArray2<'py, f64>,
+    thickness_m: f64,
+    roof_m: Option<PyReadonlyArray2<'py, f64>>,
+    setup_json: &str,
+) -> PyResult<Bound<'py, PyArray3<u8>>> {
+    let setup = CameraSetup::from_json(setup_json).py()?;
+    let scene = CameraScene {
+        underside: points_of(&underside_m)?,
+        thickness: thickness_m,
+        roof: roof_m.as_ref().map(points_of).transpose()?,
+    };
+    let mut rgb = Vec::new();
+    py.detach(|| render_frame(&scene, &setup, &mut rgb)).py()?;
+    let a = Array3::from_shape_vec((setup.height_px as usize, setup.width_px as usize, 3), rgb)
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok(a.into_pyarray(py))
 }

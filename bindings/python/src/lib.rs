@@ -20,6 +20,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vector::NativeVecEnv>()?;
     m.add_class::<model::Model>()?;
     m.add_class::<hardware::NativeTwinSession>()?;
+    m.add_function(wrap_pyfunction!(hardware::render_camera_frame, m)?)?;
+    m.add_function(wrap_pyfunction!(hardware::camera_setup_json, m)?)?;
     control::register(m)?;
     m.add_function(wrap_pyfunction!(diagnostics::diagnose_json, m)?)?;
     m.add_function(wrap_pyfunction!(diagnostics::synthesize, m)?)?;

@@ -8,6 +8,49 @@ use crate::error::{Error, Result};
 use crate::math::rng::Rng;
 use crate::plant::MeasuredProfile;
 use std::collections::VecDeque;
+use std::sync::Arc;
+
+/// What the twin's camera truly has in front of it when it takes a frame (what a
+/// [`FrameSource`] renders and measures).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TrueView<'a> {
+    /// Capture time (s since the session started).
+    pub t_s: f64,
+    /// World x of the back end (m).
+    pub back_x: f64,
+    /// The underside in world coordinates (m), back end first, densely sampled.
+    pub underside: &'a [(f64, f64)],
+    /// The strip's thickness (m).
+    pub thickness: f64,
+}
+
+/// What a vision pipeline measured in one frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VisionMeasurement {
+    /// World x of the back end (m).
+    pub back_x: f64,
+    /// The underside, body frame (x from the back end, height above the floor; m), back end
+    /// first.
+    pub points: Vec<(f64, f64)>,
+}
+
+/// A camera made of a renderer and a vision pipeline: replaces the twin camera's direct
+/// sampling of the shape (and its noise and measurement map) by what the pipeline measures
+/// in a rendered frame. Latency, dropped and late frames still apply.
+pub trait FrameSource: Send + Sync {
+    /// Measures the frame of `view`; errors stop the ramp that took it.
+    fn measure(&self, view: &TrueView<'_>) -> Result<VisionMeasurement>;
+}
+
+/// A shared [`FrameSource`] (cloned with the twin).
+#[derive(Clone)]
+pub(crate) struct SharedSource(pub Arc<dyn FrameSource>);
+
+impl std::fmt::Debug for SharedSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("FrameSource")
+    }
+}
 
 /// How the twin's camera sees (all zero: a perfect camera without delay).
 #[derive(Clone, Debug, PartialEq)]
@@ -121,6 +164,8 @@ pub(crate) struct Camera {
     /// The newest frame delivered.
     current: Frame,
     dropped: u64,
+    /// A vision pipeline in place of direct sampling, with the strip's thickness (m).
+    source: Option<(SharedSource, f64)>,
 }
 
 impl Camera {
@@ -141,6 +186,7 @@ impl Camera {
                 profile: MeasuredProfile::new(vec![(0.0, 0.0), (1.0, 0.0)], 1.0)?,
             },
             dropped: 0,
+            source: None,
         };
         camera.restart(shape, back_x)?;
         Ok(camera)
@@ -157,6 +203,11 @@ impl Camera {
     /// The effects whose measurement map applies from now on.
     pub fn set_effects(&mut self, effects: EffectStack) {
         self.effects = effects;
+    }
+
+    /// Measures every later frame with `source` (a strip `thickness` m thick).
+    pub fn set_source(&mut self, source: Arc<dyn FrameSource>, thickness: f64) {
+        self.source = Some((SharedSource(source), thickness));
     }
 
     /// The frame period (s).
@@ -207,6 +258,18 @@ impl Camera {
 
     /// The frame the camera makes of `shape` at `back_x` at `t_s` (not yet delivered).
     fn capture(&mut self, shape: &Shape, back_x: f64, t_s: f64) -> Result<Frame> {
+        if let Some((source, thickness)) = &self.source {
+            let underside = crate::render::robot_scene::profile(shape, back_x);
+            let view = TrueView { t_s, back_x, underside: &underside, thickness: *thickness };
+            let measured = source.0.measure(&view)?;
+            let seq = self.next_seq;
+            self.next_seq += 1;
+            if !measured.back_x.is_finite() {
+                return Err(Error::invalid("vision measurement back_x", format!("{} is not finite", measured.back_x)));
+            }
+            let profile = MeasuredProfile::new(measured.points, shape.length())?;
+            return Ok(Frame { seq, t_s, back_x: measured.back_x, profile });
+        }
         let n = self.options.points;
         let l = shape.length();
         let maps = self.effects.maps_measurements();

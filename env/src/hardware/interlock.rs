@@ -8,6 +8,7 @@
 //! | [`InterventionKind::RateCap`] | a ramp starts sooner than `1/max_rate_hz` after the last one started (plant clock) | nothing: the command is dropped, the robot holds |
 //! | [`InterventionKind::NonFinite`] | a target entry is NaN or ±∞ | a safe ramp to 0 V |
 //! | [`InterventionKind::OutOfLimits`] | a target entry lies outside the limits | the entry clamped to them |
+//! | [`InterventionKind::Shield`] | with a [`ModelShield`] and a roof: the model predicts the ramp crosses the safety line | the largest scaling of the target toward 0 V predicted clear |
 //! | [`InterventionKind::EStop`] | the [`EStop`] is pressed | a safe ramp to 0 V |
 //! | [`InterventionKind::Watchdog`] | the newest frame is older than `watchdog_s` (plant clock) | a safe ramp to 0 V |
 //! | [`InterventionKind::Slew`] | a sample would move a voltage by more than `slew_v_per_s · period` | the same ramp in more samples |
@@ -17,11 +18,13 @@
 //! fault, latches, and tries a safe ramp to 0 V. Every intervention is counted
 //! ([`Interlocked::counts`]) and handed to an observer (the session log) as it happens.
 //!
-//! Guarantee (property-tested in `tests/hardware_interlock.rs`): whatever the policy sends,
+//! Guarantee (property-tested in `tests/hardware_interlock.rs`, with and without the shield):
+//! whatever the policy sends,
 //! every sample the plant applies is finite, inside the limits, and at most
 //! `slew_v_per_s · period` from the previous one; after an e-stop or a stale frame, no
 //! voltage grows in magnitude.
 
+use super::shield::ModelShield;
 use crate::effects::EffectStack;
 use crate::error::{Error, Result};
 use crate::plant::{Clock, Plant, PlantInfo, PlantState, Profile, Ramp, Sample};
@@ -82,6 +85,8 @@ pub enum InterventionKind {
     EStop,
     /// The plant failed: latched, ramped to 0 V.
     Fault,
+    /// The model predicted a crossing of the safety line: the command scaled toward 0 V.
+    Shield,
 }
 
 /// One intervention, as logged.
@@ -138,6 +143,8 @@ pub struct Interlocked<P: Plant> {
     last_start_s: Option<f64>,
     /// Samples applied so far (the clock of a plant without one).
     samples: u64,
+    /// The model shield, if the interlocks have a model.
+    shield: Option<ModelShield>,
 }
 
 impl<P: Plant> Interlocked<P> {
@@ -178,7 +185,14 @@ impl<P: Plant> Interlocked<P> {
             fault: None,
             last_start_s: None,
             samples: 0,
+            shield: None,
         })
+    }
+
+    /// Checks every ramp under a roof with `shield` (the controller's model) first.
+    pub fn with_shield(mut self, shield: ModelShield) -> Interlocked<P> {
+        self.shield = Some(shield);
+        self
     }
 
     /// Sends every intervention to `observer` as it happens.
@@ -325,6 +339,7 @@ impl<P: Plant> Interlocked<P> {
     /// watchdog's timeout, each checked against the e-stop and the watchdog first.
     fn guarded_ramp(&mut self, ramp: Ramp<'_>, on_sample: &mut dyn FnMut(&Sample<'_>)) -> Result<PhaseReport> {
         let target = self.sanitized(ramp.target);
+        let target = self.shielded(target, &ramp);
         let asked = ramp.samples.unwrap_or(self.settings.default_samples).max(1);
         let needed = self.slew_samples(&target);
         if needed > asked {
@@ -352,6 +367,28 @@ impl<P: Plant> Interlocked<P> {
             super::merge_reports(&mut total, &report);
         }
         Ok(total)
+    }
+
+    /// `target`, or what the model shield replaces it with (a model that fails to predict
+    /// sends the robot to 0 V).
+    fn shielded(&mut self, target: Vec<f64>, ramp: &Ramp<'_>) -> Vec<f64> {
+        let (Some(shield), Some(roof)) = (self.shield.as_mut(), ramp.roof) else { return target };
+        let ends = (self.inner.back_x(), self.inner.front_x());
+        let (issued, detail) = match shield.check(self.inner.voltages(), &target, ends, roof) {
+            Ok(None) => return target,
+            Ok(Some(v)) => {
+                let detail = format!(
+                    "the model predicts Δy_max {:+.3} mm at x = {:.1} mm: command scaled to {:.1} %",
+                    1e3 * v.predicted_delta_max,
+                    1e3 * v.x_at,
+                    100.0 * v.scale
+                );
+                (v.target, detail)
+            }
+            Err(e) => (vec![0.0; target.len()], format!("the model failed to predict ({e}): ramping to 0 V")),
+        };
+        self.record(InterventionKind::Shield, ramp.target, &issued, detail);
+        issued
     }
 
     /// A dropped command's answer: the robot holds, one sample of it as it is.

@@ -6,7 +6,7 @@
 //! - [`SimulatedRobot`]: the twin, the crawl simulator with what a rig adds (history and
 //!   clock effects, camera noise and delays, dropped frames, converter slew, a stuck DAQ).
 //! - [`Interlocked`]: the safety interlocks between any policy and any plant (limits, slew,
-//!   NaN, watchdog, e-stop, rate cap), every intervention counted and logged.
+//!   NaN, the model shield, watchdog, e-stop, rate cap), every intervention counted and logged.
 //! - [`Logged`]: the lossless session log (MCAP), every command, frame, intervention and
 //!   fault written as it happens; [`read_log`] reads it back, [`log_to_measurements`] turns it
 //!   into the measurement CSV of `FORMAT.md` for `inchworm diagnose`.
@@ -25,9 +25,10 @@ mod interlock;
 mod log;
 mod replay;
 mod session;
+mod shield;
 mod twin;
 
-pub use camera::{CameraOptions, Frame};
+pub use camera::{CameraOptions, Frame, FrameSource, TrueView, VisionMeasurement};
 pub use export::{log_to_measurements, ExportOptions};
 pub use file_robot::FileRobot;
 pub use interlock::{EStop, InterlockSettings, Interlocked, Intervention, InterventionKind, InterventionObserver};
@@ -36,7 +37,8 @@ pub use log::{
     SessionRecord,
 };
 pub use replay::{replay, ReplaySummary, StepSummary};
-pub use session::{roof_crawl_on_twin, TwinConfig, TwinStack};
+pub use session::{roof_crawl_on_robot, roof_crawl_on_twin, twin_for_env, TwinConfig, TwinStack};
+pub use shield::{ModelShield, ShieldVerdict, CHECKPOINTS as SHIELD_CHECKPOINTS};
 pub use twin::{SimulatedRobot, TwinOptions};
 
 /// Adds phase report `b` to `a` (displacements summed, worst clearance, collisions).

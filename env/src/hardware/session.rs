@@ -80,10 +80,28 @@ pub fn roof_crawl_on_twin(
     twin: &TwinConfig,
     (log_path, settings): (&Path, InterlockSettings),
 ) -> Result<(RoofCrawl<TwinStack>, SessionLog)> {
+    roof_crawl_on_robot(config, robot, twin_for_env(config, robot, twin)?, (log_path, settings))
+}
+
+/// The twin of `robot` with `twin`'s settings, its simulator sub-stepping as `config`'s
+/// environment does.
+pub fn twin_for_env(config: &EnvConfig, robot: &Robot, twin: &TwinConfig) -> Result<SimulatedRobot> {
     let substeps = config.substeps.unwrap_or(crate::sim::CrawlOptions::default().substeps);
     let options = TwinOptions { crawl: crate::sim::CrawlOptions { substeps, ..Default::default() }, ..twin.options()? };
+    SimulatedRobot::new(robot.clone(), options, 0.0)
+}
+
+/// `RoofCrawl` with `config`'s options on `twin` (of `robot`, e.g. one with a vision
+/// [`super::FrameSource`]), logged to `log_path`, behind interlocks with `settings`.
+pub fn roof_crawl_on_robot(
+    config: &EnvConfig,
+    robot: &Robot,
+    twin: SimulatedRobot,
+    (log_path, settings): (&Path, InterlockSettings),
+) -> Result<(RoofCrawl<TwinStack>, SessionLog)> {
+    let substeps = config.substeps.unwrap_or(crate::sim::CrawlOptions::default().substeps);
     let log = SessionLog::create(log_path)?;
-    let logged = Logged::new(SimulatedRobot::new(robot.clone(), options, 0.0)?, log.clone())?;
+    let logged = Logged::new(twin, log.clone())?;
     let settings = InterlockSettings { default_samples: substeps, ..settings };
     let safe = Interlocked::new(logged, settings)?.with_observer(log.observer());
     Ok((RoofCrawl::with_plant(config, safe, tallest_arch(robot)?)?, log))

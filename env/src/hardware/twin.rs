@@ -137,6 +137,14 @@ impl SimulatedRobot {
         self.camera.dropped()
     }
 
+    /// Measures every later frame with `source` (a renderer and a vision pipeline) instead
+    /// of sampling the shape directly; takes effect from the next frame (call before a
+    /// reset to have the reset's frame measured too).
+    pub fn set_frame_source(&mut self, source: std::sync::Arc<dyn super::camera::FrameSource>) {
+        let thickness = self.crawler.robot().thickness();
+        self.camera.set_source(source, thickness);
+    }
+
     /// The simulator behind the twin (its true state, for tests).
     pub fn truth(&self) -> &Crawler {
         &self.crawler

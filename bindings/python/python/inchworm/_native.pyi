@@ -16,6 +16,8 @@ __all__ = [
     "TargetShapeController",
     "RoofController",
     "NativeTwinSession",
+    "render_camera_frame",
+    "camera_setup_json",
     "diagnose_json",
     "synthesize",
     "library_json",
@@ -149,13 +151,29 @@ class NativeTwinSession:
     """A ``RoofCrawl`` session on the twin behind the interlocks and the log (see ``inchworm.hardware``)."""
 
     def __new__(
-        cls, options_json: str, twin_json: str, log_path: str, slew_v_per_s: float = 5000.0
+        cls,
+        options_json: str,
+        twin_json: str,
+        log_path: str,
+        slew_v_per_s: float = 5000.0,
+        frame_source: Optional[object] = None,
     ) -> "NativeTwinSession": ...
     def reset(self, seed: int = 0) -> npt.NDArray[np.float32]: ...
     def step(self, action: npt.NDArray[np.float32]) -> tuple[npt.NDArray[np.float32], float, bool, dict]: ...
     def interventions(self) -> dict[str, int]: ...
     def log_records(self) -> int: ...
     def close(self) -> None: ...
+
+def render_camera_frame(
+    underside_m: npt.NDArray[np.float64],
+    thickness_m: float,
+    roof_m: Optional[npt.NDArray[np.float64]] = None,
+    setup_json: str = "{}",
+) -> npt.NDArray[np.uint8]:
+    """The bench camera's frame ``(H, W, 3)`` of the strip, floor, roof and marks (see ``inchworm.vision``)."""
+
+def camera_setup_json(setup_json: str = "{}") -> str:
+    """The camera setup with every default filled in, as JSON."""
 
 def diagnose_json(
     train: str,

@@ -45,6 +45,12 @@ class SimulatedRobot:
     position (mm), latency (ms), dropped and late frames (shares); ``converter_slew_v_per_s``
     limits how fast the converters follow; ``stuck_after`` makes the DAQ stop acknowledging
     after that many samples. All off: the twin equals the simulator.
+
+    ``frame_source`` replaces the camera's direct sampling of the shape (and its noise) by a
+    camera of Python's: a callable ``(underside_m, thickness_m, t_s) -> (back_x_m, points_m)``
+    given the true world underside ``(n, 2)`` of each frame and returning the measured back end
+    and body-frame underside ``(k, 2)``; ``inchworm.vision.RenderedCamera`` renders the frame
+    and runs the vision pipeline on it, so a replay runs on vision output.
     """
 
     seed: int = 0
@@ -56,10 +62,12 @@ class SimulatedRobot:
     late_frames: float = 0.0
     converter_slew_v_per_s: Optional[float] = None
     stuck_after: Optional[int] = None
+    frame_source: Optional[Callable[[np.ndarray, float, float], Any]] = None
 
     def to_json(self) -> str:
-        """The settings as the Rust core reads them."""
+        """The settings as the Rust core reads them (all but ``frame_source``)."""
         d = asdict(self)
+        d.pop("frame_source")
         d["effects"] = list(self.effects)
         return json.dumps({k: v for k, v in d.items() if v is not None})
 
@@ -117,7 +125,7 @@ def replay(
     if log is None:
         log = os.path.join(tempfile.mkdtemp(prefix="inchworm-replay-"), "session.mcap")
     options = dict(env_options, course=course)
-    session = NativeTwinSession(options_json(options), robot.to_json(), str(log), slew_v_per_s)
+    session = NativeTwinSession(options_json(options), robot.to_json(), str(log), slew_v_per_s, robot.frame_source)
     obs = session.reset(seed)
     result = ReplayResult([obs], [], [], [], 0.0, 0, {}, str(log), 0)
     try:

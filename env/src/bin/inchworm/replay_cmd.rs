@@ -3,7 +3,8 @@
 
 use crate::robot_of;
 use clap::Args;
-use inchworm::control::{RoofPlannerOptions, RoofPolicy};
+use inchworm::control::{Plan, Policy, RoofPlannerOptions, RoofPolicy};
+use inchworm::effects::{AppliedEffect, EffectStack};
 use inchworm::hardware::{
     replay, FileRobot, InterlockSettings, Interlocked, Logged, SessionLog, SimulatedRobot, StepSummary, TwinConfig,
 };
@@ -35,6 +36,10 @@ pub struct ReplayArgs {
     /// `hysteresis:width_v=250,weight=0.15`
     #[arg(long = "twin-effect", value_name = "NAME:PARAM=VALUE")]
     pub twin_effects: Vec<String>,
+    /// An effect the controller's model includes (e.g. the one `inchworm diagnose` named),
+    /// `NAME:param=value[,param=value]` (repeatable), e.g. `precurvature:kappa0_per_m=-0.3`
+    #[arg(long = "model-effect", value_name = "NAME:PARAM=VALUE")]
+    pub model_effects: Vec<String>,
     /// Seed of the twin's camera noise and of the episode
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -89,9 +94,15 @@ fn replay_on<P: Plant>(plant: P, a: &ReplayArgs, robot: &inchworm::robot::Robot)
     let mut task = RoofCrawl::with_plant(&config, safe, tallest_arch(robot)?)?;
     let mut policy =
         RoofPolicy::new(robot, RoofPlannerOptions::default(), task.observation_layout(), ActionMode::Voltage)?;
+    let model_effects =
+        a.model_effects.iter().map(|s| AppliedEffect::parse(s)).collect::<inchworm::Result<Vec<_>>>()?;
+    policy.set_model_effects(EffectStack::new(model_effects))?;
+    let mut policy = PlanRecorder { policy, plans: Vec::new() };
     let started = std::time::Instant::now();
     let quiet = a.quiet;
+    let mut measured: Vec<StepSummary> = Vec::new();
     let mut print_step = |s: &StepSummary| {
+        measured.push(s.clone());
         if !quiet {
             outln!(
                 "cycle {:>4}  arch {:>6.0} {:>6.0} {:>6.0} V  step {:+.3} mm  Δy_max {:>7} mm{}  log {} records",
@@ -123,10 +134,51 @@ fn replay_on<P: Plant>(plant: P, a: &ReplayArgs, robot: &inchworm::robot::Robot)
         log.records(),
         a.log.display()
     );
+    outln!("{}", prediction_error(&policy.plans, &measured));
     if let Some(why) = summary.ended {
         outln!("{why}");
     }
     Ok(())
+}
+
+/// The roof policy, keeping each decision's plan (what its model predicted).
+struct PlanRecorder {
+    policy: RoofPolicy,
+    plans: Vec<Plan>,
+}
+
+impl Policy for PlanRecorder {
+    fn act(&mut self, obs: &[f32], action: &mut [f32]) -> inchworm::Result<()> {
+        self.policy.act(obs, action)?;
+        self.plans.extend(self.policy.last_plan().cloned());
+        Ok(())
+    }
+
+    fn reset(&mut self) {
+        self.policy.reset();
+    }
+}
+
+/// The model's prediction error over the replay: mean |predicted − measured| of each
+/// cycle's worst `Δy` (under a roof; the shape error that decides a collision) and of its
+/// displacement, and the cycles whose measured `Δy_max` crossed the safety line.
+fn prediction_error(plans: &[Plan], measured: &[StepSummary]) -> String {
+    let pairs: Vec<(&Plan, &StepSummary)> = plans.iter().zip(measured).collect();
+    let under: Vec<f64> = pairs
+        .iter()
+        .filter(|(p, s)| p.delta_max.is_finite() && s.delta_max.is_finite())
+        .map(|(p, s)| (p.delta_max - s.delta_max).abs())
+        .collect();
+    let stride: Vec<f64> = pairs.iter().map(|(p, s)| (p.displacement - s.displacement).abs()).collect();
+    let mean_mm = |v: &[f64]| if v.is_empty() { f64::NAN } else { 1e3 * v.iter().sum::<f64>() / v.len() as f64 };
+    let violations = measured.iter().filter(|s| s.delta_max > 0.0).count();
+    format!(
+        "model vs robot: Δy_max error {:.3} mm (mean of {} cycles under the roof), step error {:.3} mm; safety-line violations {}",
+        mean_mm(&under),
+        under.len(),
+        mean_mm(&stride),
+        violations
+    )
 }
 
 /// The in-process twin of `robot` with the arguments' effects and camera.
