@@ -2,10 +2,12 @@
 //! stream the robot gets stays within the limits (property-tested), and each intervention is
 //! counted and reported.
 
-use inchworm::hardware::{InterlockSettings, Interlocked, InterventionKind};
+use inchworm::hardware::{InterlockSettings, Interlocked, InterventionKind, ModelShield};
 use inchworm::plant::{Clock, Plant, PlantInfo, Profile, Ramp, Sample, ScriptedPlant};
-use inchworm::sim::PhaseReport;
+use inchworm::robot::Robot;
+use inchworm::sim::{PhaseReport, Roof, RoofLoss};
 use proptest::prelude::*;
+use proptest::test_runner::TestCaseError;
 
 /// A scripted robot with a clock that a test drives: each sample takes `period_s`, frames
 /// arrive with every sample while the camera is on; it records every sample it applies.
@@ -115,61 +117,115 @@ proptest! {
 
     #[test]
     fn no_sequence_of_outputs_frames_and_delays_breaks_a_limit(events in proptest::collection::vec(event(), 1..60)) {
-        // A 0.3 s watchdog: ramps of more than 30 samples go in pieces.
-        let settings = InterlockSettings { slew_v_per_s: SLEW, watchdog_s: 0.3, ..InterlockSettings::default() };
-        let mut accepted_starts = Vec::new();
-        let mut plant = Interlocked::new(ClockedDouble::new(PERIOD), settings.clone()).unwrap();
-        let estop = plant.estop();
-        let limits = plant.info().limits;
-        for event in &events {
-            match event {
-                Event::Target(v, n) => {
-                    let stopping = estop.is_pressed() || {
-                        let c = plant.clock().unwrap();
-                        c.now_s - c.frame_s.unwrap() > settings.watchdog_s
-                    };
-                    let before = plant.inner().applied.len();
-                    let (ramps_before, t0) = (plant.inner().ramps.len(), plant.clock().unwrap().now_s);
-                    let start: Vec<f64> = plant.voltages().to_vec();
-                    let ramp = Ramp { samples: *n, ..Ramp::to(v) };
-                    plant.ramp(ramp, &mut |_| {}).unwrap();
-                    if plant.inner().ramps.len() > ramps_before {
-                        accepted_starts.push(t0);
-                    }
-                    if stopping {
-                        // Nothing grows in magnitude on the way to 0 V.
-                        let mut last = start;
-                        for (_, w) in &plant.inner().applied[before..] {
-                            for (a, b) in w.iter().zip(&last) {
-                                prop_assert!(a.abs() <= b.abs() + 1e-9, "{a} after {b} while stopping");
-                            }
-                            last = w.clone();
+        check_session(&events, false)?;
+    }
+}
+
+proptest! {
+    // Each shielded ramp under the low roof costs the model a few dozen shape solves.
+    #![proptest_config(ProptestConfig { cases: 40, ..ProptestConfig::default() })]
+
+    #[test]
+    fn with_the_model_shield_under_a_low_roof_no_sequence_breaks_a_limit(events in proptest::collection::vec(event(), 1..25)) {
+        check_session(&events, true)?;
+    }
+}
+
+/// A roof 9 mm over the whole robot: the tallest arches cross its safety line.
+fn low_roof() -> Roof {
+    Roof::new("low", vec![(-1.0, 0.009), (2.0, 0.009)]).unwrap()
+}
+
+/// Runs `events` through the interlocks (with the model shield and every ramp under
+/// [`low_roof`] if `shielded`) and checks every sample the robot got.
+fn check_session(events: &[Event], shielded: bool) -> Result<(), TestCaseError> {
+    // A 0.3 s watchdog: ramps of more than 30 samples go in pieces.
+    let settings = InterlockSettings { slew_v_per_s: SLEW, watchdog_s: 0.3, ..InterlockSettings::default() };
+    let (roof, loss) = (low_roof(), RoofLoss::default());
+    let mut accepted_starts = Vec::new();
+    let mut plant = Interlocked::new(ClockedDouble::new(PERIOD), settings.clone()).unwrap();
+    if shielded {
+        plant = plant.with_shield(ModelShield::new(Robot::default_robot()).unwrap());
+    }
+    let estop = plant.estop();
+    let limits = plant.info().limits;
+    for event in events {
+        match event {
+            Event::Target(v, n) => {
+                let stopping = estop.is_pressed() || {
+                    let c = plant.clock().unwrap();
+                    c.now_s - c.frame_s.unwrap() > settings.watchdog_s
+                };
+                let before = plant.inner().applied.len();
+                let (ramps_before, t0) = (plant.inner().ramps.len(), plant.clock().unwrap().now_s);
+                let start: Vec<f64> = plant.voltages().to_vec();
+                let ramp = Ramp { samples: *n, ..Ramp::to(v) }.under(shielded.then_some((&roof, &loss)));
+                plant.ramp(ramp, &mut |_| {}).unwrap();
+                if plant.inner().ramps.len() > ramps_before {
+                    accepted_starts.push(t0);
+                }
+                if stopping {
+                    // Nothing grows in magnitude on the way to 0 V.
+                    let mut last = start;
+                    for (_, w) in &plant.inner().applied[before..] {
+                        for (a, b) in w.iter().zip(&last) {
+                            prop_assert!(a.abs() <= b.abs() + 1e-9, "{a} after {b} while stopping");
                         }
+                        last = w.clone();
                     }
                 }
-                Event::Delay(s) => {
-                    let d = plant.inner_mut();
-                    d.now_s += s;
-                }
-                Event::Camera(on) => plant.inner_mut().camera_on = *on,
-                Event::EStop(true) => estop.press(),
-                Event::EStop(false) => estop.release(),
             }
-        }
-        let double = plant.inner();
-        let mut previous = vec![0.0; 5];
-        for (t, v) in &double.applied {
-            for (k, (&a, &b)) in v.iter().zip(&previous).enumerate() {
-                prop_assert!(a.is_finite(), "V{} = {a} at {t}", k + 1);
-                prop_assert!(a >= limits.min && a <= limits.max, "V{} = {a} outside the limits", k + 1);
-                prop_assert!((a - b).abs() <= SLEW * PERIOD * (1.0 + 1e-9) + 1e-9, "V{}: {b} → {a} in one sample", k + 1);
+            Event::Delay(s) => {
+                let d = plant.inner_mut();
+                d.now_s += s;
             }
-            previous.clone_from(v);
-        }
-        for w in accepted_starts.windows(2) {
-            prop_assert!(w[1] - w[0] >= 1.0 / settings.max_rate_hz - 1e-12, "ramps at {} and {}", w[0], w[1]);
+            Event::Camera(on) => plant.inner_mut().camera_on = *on,
+            Event::EStop(true) => estop.press(),
+            Event::EStop(false) => estop.release(),
         }
     }
+    let double = plant.inner();
+    let mut previous = vec![0.0; 5];
+    for (t, v) in &double.applied {
+        for (k, (&a, &b)) in v.iter().zip(&previous).enumerate() {
+            prop_assert!(a.is_finite(), "V{} = {a} at {t}", k + 1);
+            prop_assert!(a >= limits.min && a <= limits.max, "V{} = {a} outside the limits", k + 1);
+            prop_assert!((a - b).abs() <= SLEW * PERIOD * (1.0 + 1e-9) + 1e-9, "V{}: {b} → {a} in one sample", k + 1);
+        }
+        previous.clone_from(v);
+    }
+    for w in accepted_starts.windows(2) {
+        prop_assert!(w[1] - w[0] >= 1.0 / settings.max_rate_hz - 1e-12, "ramps at {} and {}", w[0], w[1]);
+    }
+    Ok(())
+}
+
+#[test]
+fn the_shield_lowers_an_arch_the_model_predicts_across_the_safety_line_and_reports_it() {
+    let robot = Robot::default_robot();
+    let (roof, loss) = (low_roof(), RoofLoss::default());
+    let mut plant = Interlocked::new(ClockedDouble::new(PERIOD), InterlockSettings::default())
+        .unwrap()
+        .with_shield(ModelShield::new(robot.clone()).unwrap());
+    let tallest = [300.0, 300.0, -1500.0, 300.0, 300.0];
+    plant.ramp(Ramp::to(&tallest).under(Some((&roof, &loss))), &mut |_| {}).unwrap();
+    assert_eq!(plant.counts().get(&InterventionKind::Shield), Some(&1));
+    let sent = plant.voltages().to_vec();
+    let scale = sent[2] / tallest[2];
+    assert!(scale > 0.05 && scale < 0.95, "scaled to {scale}");
+    for (a, b) in sent.iter().zip(&tallest) {
+        assert!((a - scale * b).abs() < 1e-9, "{sent:?} is a scaling of {tallest:?}");
+    }
+    // The model's own shape of what was sent stays below the safety line.
+    let shape = robot.solve_shape(&sent).unwrap();
+    let c = inchworm::sim::shape_clearance(&shape, plant.back_x(), robot.thickness(), &roof, &loss);
+    assert!(c.delta_max <= 0.0, "Δy_max {}", c.delta_max);
+    // A low arch passes untouched; without a roof nothing is checked.
+    let low = [150.0, 50.0, -200.0, 50.0, 150.0];
+    plant.ramp(Ramp::to(&low).under(Some((&roof, &loss))), &mut |_| {}).unwrap();
+    plant.ramp(Ramp::to(&tallest), &mut |_| {}).unwrap();
+    assert_eq!(plant.counts().get(&InterventionKind::Shield), Some(&1));
+    assert_eq!(plant.voltages(), &tallest);
 }
 
 #[test]

@@ -124,6 +124,12 @@ impl EStop {
     pub fn is_pressed(&self) -> bool {
         self.0.load(Ordering::SeqCst)
     }
+
+    /// The button's flag (true: pressed), for a handler that can only set a flag (a signal
+    /// handler, e.g. `signal_hook::flag::register(SIGINT, estop.flag())`).
+    pub fn flag(&self) -> Arc<AtomicBool> {
+        self.0.clone()
+    }
 }
 
 /// Receives every intervention as it happens (the session log).

@@ -36,7 +36,7 @@ pub use log::{
     read_log, CommandRecord, FaultRecord, FrameRecord, LogRecord, Logged, RampRecord, ReadLog, SessionLog,
     SessionRecord,
 };
-pub use replay::{replay, ReplaySummary, StepSummary};
+pub use replay::{replay, replay_until, ReplaySummary, StepSummary};
 pub use session::{roof_crawl_on_robot, roof_crawl_on_twin, twin_for_env, TwinConfig, TwinStack};
 pub use shield::{ModelShield, ShieldVerdict, CHECKPOINTS as SHIELD_CHECKPOINTS};
 pub use twin::{SimulatedRobot, TwinOptions};

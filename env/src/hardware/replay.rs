@@ -52,6 +52,20 @@ pub fn replay(
     (steps, seed): (usize, u64),
     on_step: &mut dyn FnMut(&StepSummary),
 ) -> Result<ReplaySummary> {
+    replay_until(task, policy, (steps, seed), &|| false, on_step)
+}
+
+/// [`replay`] that also ends when `stop` says so (an e-stop key): checked before each step;
+/// once true, one last step goes to the robot — behind an [`super::Interlocked`] plant whose
+/// [`super::EStop`] `stop` reads, that step is the interlock's safe ramp to 0 V, logged — and
+/// the replay ends.
+pub fn replay_until(
+    task: &mut dyn Task,
+    policy: &mut dyn Policy,
+    (steps, seed): (usize, u64),
+    stop: &dyn Fn() -> bool,
+    on_step: &mut dyn FnMut(&StepSummary),
+) -> Result<ReplaySummary> {
     let mut obs = vec![0.0f32; task.observation_layout().space().len()];
     let mut action = vec![0.0f32; task.action_len()];
     let mut voltages = Vec::with_capacity(task.action_len());
@@ -60,6 +74,11 @@ pub fn replay(
     policy.reset();
     let mut summary = ReplaySummary { closest: f64::NAN, ..ReplaySummary::default() };
     for step in 1..=steps {
+        if stop() {
+            task.step(&vec![0.0; task.action_len()], &mut obs)?;
+            summary.ended = Some(format!("stopped before step {step}: the e-stop was pressed (ramped to 0 V)"));
+            break;
+        }
         policy.act(&obs, &mut action)?;
         // The environment's own action map; a non-finite action stops the replay (the
         // interlocks would ramp to 0 V, but a broken policy is not worth running on).

@@ -4,6 +4,7 @@
 use super::camera::CameraOptions;
 use super::interlock::{InterlockSettings, Interlocked};
 use super::log::{Logged, SessionLog};
+use super::shield::ModelShield;
 use super::twin::{SimulatedRobot, TwinOptions};
 use crate::effects::{AppliedEffect, EffectStack};
 use crate::error::{Error, Result};
@@ -92,7 +93,8 @@ pub fn twin_for_env(config: &EnvConfig, robot: &Robot, twin: &TwinConfig) -> Res
 }
 
 /// `RoofCrawl` with `config`'s options on `twin` (of `robot`, e.g. one with a vision
-/// [`super::FrameSource`]), logged to `log_path`, behind interlocks with `settings`.
+/// [`super::FrameSource`]), logged to `log_path`, behind interlocks with `settings` and the
+/// model shield (`robot` as the model).
 pub fn roof_crawl_on_robot(
     config: &EnvConfig,
     robot: &Robot,
@@ -103,6 +105,7 @@ pub fn roof_crawl_on_robot(
     let log = SessionLog::create(log_path)?;
     let logged = Logged::new(twin, log.clone())?;
     let settings = InterlockSettings { default_samples: substeps, ..settings };
-    let safe = Interlocked::new(logged, settings)?.with_observer(log.observer());
+    let safe =
+        Interlocked::new(logged, settings)?.with_observer(log.observer()).with_shield(ModelShield::new(robot.clone())?);
     Ok((RoofCrawl::with_plant(config, safe, tallest_arch(robot)?)?, log))
 }

@@ -17,6 +17,10 @@ use crate::sim::shape_clearance;
 
 /// Points along a ramp (fractions k/CHECKPOINTS, k = 1…CHECKPOINTS) whose shapes are checked.
 pub const CHECKPOINTS: usize = 4;
+/// The default allowance (m): a static prediction at the checkpoints misses the crawl's
+/// round-off-sized differences (a tallest-arch policy behind a shield of 0 m still grazed the
+/// paper's step roof by 0.002 mm; with 0.1 mm it never did in 300 cycles).
+pub const DEFAULT_ALLOWANCE_M: f64 = 1e-4;
 /// Bisection steps of the safe scaling (2⁻⁸ of the command: about 0.4 %).
 const BISECTIONS: usize = 8;
 
@@ -38,6 +42,8 @@ pub struct ShieldVerdict {
 pub struct ModelShield {
     robot: Robot,
     solver: ShapeSolver,
+    /// How far below the safety line a predicted shape must stay (m).
+    allowance: f64,
     /// Commands checked so far.
     checks: u64,
 }
@@ -49,9 +55,25 @@ impl std::fmt::Debug for ModelShield {
 }
 
 impl ModelShield {
-    /// The shield with `robot` as its model.
+    /// The shield with `robot` as its model and the [`DEFAULT_ALLOWANCE_M`].
     pub fn new(robot: Robot) -> Result<ModelShield> {
-        Ok(ModelShield { robot, solver: ShapeSolver::new(SolverOptions::default())?, checks: 0 })
+        Ok(ModelShield {
+            robot,
+            solver: ShapeSolver::new(SolverOptions::default())?,
+            allowance: DEFAULT_ALLOWANCE_M,
+            checks: 0,
+        })
+    }
+
+    /// The same shield tripping when a predicted shape comes within `allowance` (m, ≥ 0) of
+    /// the safety line (room for what the static prediction leaves out: the robot's slide
+    /// within a ramp, the shapes between the checkpoints).
+    pub fn with_allowance(mut self, allowance: f64) -> Result<ModelShield> {
+        if !(allowance.is_finite() && allowance >= 0.0) {
+            return Err(crate::error::Error::invalid("shield allowance", format!("{allowance} m must be ≥ 0")));
+        }
+        self.allowance = allowance;
+        Ok(self)
     }
 
     /// Commands checked so far.
@@ -83,7 +105,8 @@ impl ModelShield {
         Ok(worst)
     }
 
-    /// `None` if the ramp from `start` to `target` is predicted clear of the safety line;
+    /// `None` if the ramp from `start` to `target` is predicted clear of the safety line (by
+    /// the allowance);
     /// else the verdict with the largest scaling `α · target` (α ∈ [0, 1], by bisection)
     /// predicted clear, or 0 V if none is.
     pub fn check(
@@ -95,17 +118,18 @@ impl ModelShield {
     ) -> Result<Option<ShieldVerdict>> {
         self.checks += 1;
         let (delta, x_at) = self.predict(start, target, ends, roof)?;
-        if delta <= 0.0 {
+        let line = -self.allowance;
+        if delta <= line {
             return Ok(None);
         }
         let scaled = |a: f64| target.iter().map(|v| a * v).collect::<Vec<f64>>();
         let (mut safe, mut unsafe_) = (0.0, 1.0);
-        if self.predict(start, &scaled(0.0), ends, roof)?.0 > 0.0 {
+        if self.predict(start, &scaled(0.0), ends, roof)?.0 > line {
             return Ok(Some(ShieldVerdict { predicted_delta_max: delta, x_at, scale: 0.0, target: scaled(0.0) }));
         }
         for _ in 0..BISECTIONS {
             let mid = 0.5 * (safe + unsafe_);
-            if self.predict(start, &scaled(mid), ends, roof)?.0 > 0.0 {
+            if self.predict(start, &scaled(mid), ends, roof)?.0 > line {
                 unsafe_ = mid;
             } else {
                 safe = mid;

@@ -6,7 +6,8 @@ use clap::Args;
 use inchworm::control::{Plan, Policy, RoofPlannerOptions, RoofPolicy};
 use inchworm::effects::{AppliedEffect, EffectStack};
 use inchworm::hardware::{
-    replay, FileRobot, InterlockSettings, Interlocked, Logged, SessionLog, SimulatedRobot, StepSummary, TwinConfig,
+    replay_until, EStop, FileRobot, InterlockSettings, Interlocked, Logged, ModelShield, SessionLog, SimulatedRobot,
+    StepSummary, TwinConfig,
 };
 use inchworm::plant::Plant;
 use inchworm::rl::{tallest_arch, ActionMode, EnvConfig, RoofCrawl, Task};
@@ -89,7 +90,10 @@ fn replay_on<P: Plant>(plant: P, a: &ReplayArgs, robot: &inchworm::robot::Robot)
     let log = SessionLog::create(&a.log)?;
     let logged = Logged::new(plant, log.clone())?;
     let settings = InterlockSettings { slew_v_per_s: a.slew_limit, ..InterlockSettings::default() };
-    let safe = Interlocked::new(logged, settings)?.with_observer(log.observer());
+    let safe =
+        Interlocked::new(logged, settings)?.with_observer(log.observer()).with_shield(ModelShield::new(robot.clone())?);
+    let estop = safe.estop();
+    watch_estop_keys(&estop)?;
     let config = EnvConfig::from_json(&serde_json::json!({ "course": a.course }).to_string())?;
     let mut task = RoofCrawl::with_plant(&config, safe, tallest_arch(robot)?)?;
     let mut policy =
@@ -117,7 +121,8 @@ fn replay_on<P: Plant>(plant: P, a: &ReplayArgs, robot: &inchworm::robot::Robot)
             );
         }
     };
-    let result = replay(&mut task, &mut policy, (a.cycles, a.seed), &mut print_step);
+    let stop = || estop.is_pressed();
+    let result = replay_until(&mut task, &mut policy, (a.cycles, a.seed), &stop, &mut print_step);
     let interlocks = task.plant();
     let closed = log.close();
     let summary = result?;
@@ -137,6 +142,27 @@ fn replay_on<P: Plant>(plant: P, a: &ReplayArgs, robot: &inchworm::robot::Robot)
     outln!("{}", prediction_error(&policy.plans, &measured));
     if let Some(why) = summary.ended {
         outln!("{why}");
+    }
+    Ok(())
+}
+
+/// Presses `estop` on Ctrl-C (SIGINT) and, when stdin is a terminal, on a line `q` (Enter):
+/// the replay then ramps the robot to 0 V (logged as an `e_stop` intervention) and ends.
+fn watch_estop_keys(estop: &EStop) -> inchworm::Result<()> {
+    signal_hook::flag::register(signal_hook::consts::SIGINT, estop.flag())
+        .map_err(|e| Error::invalid("the e-stop key (Ctrl-C)", format!("cannot be installed: {e}")))?;
+    use std::io::IsTerminal;
+    if std::io::stdin().is_terminal() {
+        let button = estop.clone();
+        std::thread::spawn(move || {
+            for line in std::io::stdin().lines().map_while(|l| l.ok()) {
+                if matches!(line.trim(), "q" | "Q" | "\u{1b}") {
+                    button.press();
+                    break;
+                }
+            }
+        });
+        outln!("e-stop: press Ctrl-C, or q and Enter: the robot ramps to 0 V");
     }
     Ok(())
 }
