@@ -2,8 +2,8 @@
 //! over many seeds: 85 % of the noise variance correlated along x over 30 mm, two outlier
 //! shots per file off by 2 mm, a third of the repeats, the held-out file a new session.
 //!
-//! The tests run a few seeds per case and hold the issue's thresholds; three are ignored
-//! because the thresholds are not met yet (their reasons give the measured rates). The ignored
+//! The tests run a few seeds per case and hold the issue's thresholds; one is ignored because
+//! its threshold is not met yet (its reason gives the measured rate). The ignored
 //! `report_rates` runs `INCHWORM_RATE_SEEDS` seeds (default 10) per case and prints every rate:
 //! `cargo test --release -p inchworm --test diagnose_rates -- --ignored --nocapture report_rates`.
 
@@ -112,20 +112,23 @@ fn each_effect_of_either_sign_is_found_under_real_conditions() {
 
 /// Pairs the library declares separable, three seeds each (2000–2002): both are selected.
 #[test]
-#[ignore = "not met yet (issue 13): 10/12 = 83 % both selected at seeds 2000-2002; point_mass + creep is \
-            taken for actuator_gain + stand-ins in 2 of 3 seeds"]
 fn separable_pairs_are_both_selected() {
     let outcomes = run_all(&pair_cases(seeds(2000, 3)), 60);
     assert_rate("both selected", &outcomes, 0.9, |o| o.all_selected);
+}
+
+/// The same pairs: the held-out error after the fit is within 10 % of the file's true noise.
+#[test]
+#[ignore = "not met yet (issue 13): 10/12 = 83 % at seeds 2000-2002; point_mass + creep (1.11) and \
+            ground_shape + voltage_nonlinearity (1.41, flagged unexplained) in seed 2002"]
+fn separable_pairs_leave_only_noise_on_the_held_out_block() {
+    let outcomes = run_all(&pair_cases(seeds(2000, 3)), 60);
     assert_rate("held-out MSE ≤ 1.1 σ²", &outcomes, 0.9, |o| o.chi2_true <= 1.1);
 }
 
 /// Null data with correlated noise and outliers, 20 seeds (3000–3019): nothing selected or
 /// tentative and no unexplained structure in at least 95 %.
 #[test]
-#[ignore = "not met yet (issue 13): 18/20 = 90 % at seeds 3000-3019 (10 % false alarms, not ≤ 5 %): \
-            a floor from 3-5 sparse repeats of strongly correlated noise is 27-32 % low in two seeds, \
-            more than its stated uncertainty"]
 fn null_data_raises_no_false_alarm() {
     let outcomes = run_all(&null_cases(seeds(3000, 20)), 60);
     assert_rate("no label and no unexplained structure", &outcomes, 0.95, |o| !o.labelled && !o.unexplained);
@@ -134,8 +137,6 @@ fn null_data_raises_no_false_alarm() {
 /// Effects outside the library, three seeds each (4000–4002): `unexplained_structure` is set
 /// and no confident wrong label is given.
 #[test]
-#[ignore = "not met yet (issue 13): 8/9 at seeds 4000-4002; an 8 mm actuator placement offset is \
-            flagged but also confidently labelled segment_stiffness in seed 4001"]
 fn effects_outside_the_library_are_flagged_without_a_confident_label() {
     let outcomes = run_all(&outside_cases(seeds(4000, 3)), 60);
     assert_rate("unexplained, no confident wrong label", &outcomes, 1.0, |o| o.unexplained && !o.confident_wrong);

@@ -9,9 +9,12 @@
 //! interpolations share points, which correlates even white differences). A pair whose
 //! variance is over [`PAIR_REJECT`] times the median pair's (an outlier shot in it, creep
 //! between the two) is left out (against the lower median). The floor's standard error is
-//! `σ² √(2/n_eff)` over the differences' effective number ([`effective_count`]), or the
+//! `σ² √(2/n_eff)` over the differences' effective number ([`NoiseFloor::effective`]), or the
 //! scatter of the pairs' own variances over √pairs where that is larger; every threshold
-//! that compares with the floor uses it. Without repeats the floor is estimated from the profiles' roughness —
+//! that compares with the floor uses it, and counts a mean square over `n` points as
+//! `n / (1 + 2 Σₖ rₖ²)` independent values, the `rₖ` the differences' own autocorrelation at
+//! every lag ([`NoiseFloor::effective`]). Without repeats the floor is estimated from the
+//! profiles' roughness —
 //! the scatter of each point about a local quadratic through its neighbours — which is an
 //! upper bound for white noise (it includes unresolved shape detail) but misses noise
 //! correlated over several points: its uncertainty is stated as 100 %, and the report says so. The spatial
@@ -38,7 +41,8 @@ pub struct NoiseFloor {
     /// Noise variance (m²).
     pub variance: f64,
     /// Its standard error (m²): `variance · √(2 / n_eff)` over the effective number of
-    /// independent differences it rests on (0 where unknown).
+    /// independent differences it rests on ([`NoiseFloor::effective`]), or the pairs' own
+    /// scatter where that is larger (0 where unknown).
     pub variance_se: f64,
     /// How it was found.
     pub source: NoiseSource,
@@ -52,6 +56,10 @@ pub struct NoiseFloor {
     /// Repeat pairs used, and left out as not pure noise (an outlier shot, creep between the
     /// two: a variance over [`PAIR_REJECT`] times the median pair's).
     pub pairs: (usize, usize),
+    /// Points per independent value for a mean square of the noise, `1 + 2 Σₖ rₖ²` over the
+    /// repeat differences' own autocorrelation `rₖ` at lags `k = 1, 2, …` ([`variance_inflation`]);
+    /// 1 for white or unknown noise.
+    pub inflation: f64,
 }
 
 impl NoiseFloor {
@@ -64,6 +72,13 @@ impl NoiseFloor {
         }
     }
 
+    /// The effective number of independent values among `n` neighbouring points of noise for
+    /// a mean square (`n / inflation`, at least 1): what every threshold on a mean square
+    /// over the floor counts.
+    pub fn effective(&self, n: f64) -> f64 {
+        (n / self.inflation.max(1.0)).max(1.0)
+    }
+
     fn unknown(source: NoiseSource) -> NoiseFloor {
         NoiseFloor {
             variance: 0.0,
@@ -73,6 +88,7 @@ impl NoiseFloor {
             correlation_length: 0.0,
             lag1: 0.0,
             pairs: (0, 0),
+            inflation: 1.0,
         }
     }
 }
@@ -86,6 +102,32 @@ pub const PAIR_REJECT: f64 = 2.5;
 pub fn effective_count(n: f64, rho: f64) -> f64 {
     let r = rho.clamp(0.0, 0.99);
     n * (1.0 - r * r) / (1.0 + r * r)
+}
+
+/// Points per independent value for a mean square of the differences of `pairs`: `1 + 2 Σₖ rₖ²`
+/// (the variance of a Gaussian sequence's mean square over that of white noise) with `rₖ` the
+/// differences' pooled autocorrelation at lag `k` within a pair (`Σ dᵢ dᵢ₊ₖ / Σ dᵢ²`), summed
+/// from lag 1 up to the first lag where it is no longer positive (at most a quarter of a
+/// pair's points). Unlike the first-order formula of [`effective_count`], this counts noise
+/// whose correlation decays slower than its lag-1 value suggests (a correlated part on top
+/// of a white one).
+fn variance_inflation(pairs: &[PairDifferences]) -> f64 {
+    let energy: f64 = pairs.iter().map(PairDifferences::sum_sq).sum();
+    let longest = pairs.iter().map(|p| p.d.len()).max().unwrap_or(0);
+    if !(energy > 0.0) {
+        return 1.0;
+    }
+    let mut sum = 0.0;
+    for k in 1..=longest / 4 {
+        let lagged: f64 =
+            pairs.iter().map(|p| p.d.iter().zip(p.d.iter().skip(k)).map(|(a, b)| a * b).sum::<f64>()).sum();
+        let r = lagged / energy;
+        if !(r > 0.0) {
+            break;
+        }
+        sum += r * r;
+    }
+    1.0 + 2.0 * sum
 }
 
 /// Pairs of consecutive shots with identical voltages (the first, the second).
@@ -257,8 +299,9 @@ pub fn noise_floor_pooled(files: &[&Dataset]) -> NoiseFloor {
         let sum: f64 = pairs.iter().map(PairDifferences::sum_sq).sum();
         let weight: f64 = pairs.iter().map(|p| p.weight(rho)).sum();
         let variance = sum / weight;
-        let n_eff = effective_count(count as f64, rho);
-        let se = (variance * (2.0 / n_eff.max(1.0)).sqrt()).max(scatter_se(&pairs, rho));
+        let inflation = variance_inflation(&pairs);
+        let n_eff = (count as f64 / inflation).max(1.0);
+        let se = (variance * (2.0 / n_eff).sqrt()).max(scatter_se(&pairs, rho));
         return NoiseFloor {
             variance,
             variance_se: se,
@@ -267,6 +310,7 @@ pub fn noise_floor_pooled(files: &[&Dataset]) -> NoiseFloor {
             correlation_length: length,
             lag1: rho,
             pairs: (pairs.len(), all_pairs - pairs.len()),
+            inflation,
         };
     }
     if !stated.is_empty() {

@@ -309,14 +309,14 @@ fn remaining(inp: &mut Inputs, stack: &EffectStack, after: &Errors) -> Result<(f
 }
 
 /// The selected effects that are only tentative labels. Labels are only as good as the
-/// model they complete: when the held-out error stays well above the noise floor (χ² >
-/// [`CONFIDENT_CHI2`]), something the library lacks is there and every label is tentative;
-/// with milder leftovers, only effects that explained little are.
-fn tentative(selected: &[String], fitted: &[RankedEffect], chi2: f64, unexplained: bool) -> Vec<String> {
-    if chi2 > CONFIDENT_CHI2 {
+/// model they complete: when structure remains unexplained, or the held-out error stays well
+/// above the noise floor (χ² > [`CONFIDENT_CHI2`]), something the library lacks is there —
+/// and an effect the library lacks is fitted by whatever library effect looks most like it
+/// (an actuator bonded off its place by a segment's stiffness), which explains most of it —
+/// so every label is tentative.
+fn tentative(selected: &[String], chi2: f64, unexplained: bool) -> Vec<String> {
+    if chi2 > CONFIDENT_CHI2 || unexplained {
         selected.to_vec()
-    } else if unexplained {
-        fitted.iter().filter(|f| !f.forced && f.explained_fraction < 0.5).map(|f| f.effect.clone()).collect()
     } else {
         Vec::new()
     }
@@ -349,7 +349,7 @@ pub fn assemble(mut inp: Inputs) -> Result<Diagnosis> {
     let label = |file: &Dataset, shots: &[usize]| shots.iter().map(|&s| shot_label(file, s)).collect::<Vec<_>>();
     let outlier_shots = label(inp.train, &inp.selection.outliers.0);
     let held_out_outlier_shots = inp.test.map_or(Vec::new(), |(d, _)| label(d, &inp.selection.outliers.1));
-    let tentative = tentative(&selected, &fitted, chi2, unexplained);
+    let tentative = tentative(&selected, chi2, unexplained);
     let selected: Vec<String> = selected.into_iter().filter(|s| !tentative.contains(s)).collect();
     let mut rounds = rounds.into_iter();
     let ranking = rounds.next().unwrap_or_default();

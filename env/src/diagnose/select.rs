@@ -11,9 +11,12 @@
 //! number of independent points (correlated noise counts less) and does not raise the
 //! held-out error by more than [`VETO_CHI2`] χ² units on the held-out block's effective sample
 //! size is accepted (a vetoed candidate lets the next one be tried). A swap pass then tries the
-//! round's next-best candidates in place of each earlier effect (a first pick that stood in
-//! for two effects gives way), and the backward pass drops, again and again until nothing
-//! drops, an earlier effect whose removal lowers BIC.
+//! next-best candidates of every round so far in place of each effect of the stack, making the
+//! best swap that lowers BIC and repeating until none does (a first pick that stood in for two
+//! effects gives way, and a later pick that stood in for an earlier round's candidate), and
+//! the backward pass drops, again and again until nothing drops, an earlier effect whose
+//! removal lowers BIC. The linear screening scores each variant at the coefficients its
+//! prior allows (a fit that wants a negative mass explains nothing).
 //! Selection stops after `max_effects` or when nothing qualifies.
 //!
 //! Every round works on robust residuals: the outlier shots of the current model's residual
@@ -33,7 +36,8 @@ use std::sync::Arc;
 /// noise variance, on the held-out block's effective sample size) vetoes a candidate.
 pub const VETO_CHI2: f64 = 4.0;
 
-/// Next-best candidates of a round the swap pass tries in place of an earlier effect.
+/// Next-best (not vetoed) candidates of each round the swap pass tries in place of an
+/// effect of the stack.
 pub const SWAP_ALTERNATIVES: usize = 3;
 
 /// Settings of the selection.
@@ -204,17 +208,33 @@ fn screen(
             *evals += 1;
             columns.push(y.iter().zip(&now.y).map(|(a, b)| (a - b) / step).collect::<Vec<f64>>());
         }
-        let (beta, sse) = least_squares(&columns, &now.residual, Some(&now.train_mask));
+        let (beta, _) = least_squares(&columns, &now.residual, Some(&now.train_mask));
         let mut params = variant.clone();
+        let mut clamped = Vec::with_capacity(beta.len());
         for (&j, b) in magnitudes.iter().zip(&beta) {
             let (lo, hi) = info.params[j].prior;
             params[j] = b.clamp(lo, hi);
+            clamped.push(params[j]);
         }
+        // Scored at the coefficients the prior allows: a fit that wants a negative mass
+        // explains nothing a point mass can.
+        let sse = remaining_sse(&columns, &clamped, &now.residual, &now.train_mask);
         if best.as_ref().is_none_or(|(_, s)| sse < *s) {
             best = Some((params, sse));
         }
     }
     Ok(best.unwrap_or_else(|| (vec![0.0; info.params.len()], now.sse)))
+}
+
+/// The sum of squares over the points `keep` marks of `r` less `Σₖ coefficients[k] columns[k]`.
+fn remaining_sse(columns: &[Vec<f64>], coefficients: &[f64], r: &[f64], keep: &[bool]) -> f64 {
+    (0..r.len())
+        .filter(|&i| keep[i])
+        .map(|i| {
+            let fit: f64 = columns.iter().zip(coefficients).map(|(c, b)| b * c[i]).sum();
+            (r[i] - fit) * (r[i] - fit)
+        })
+        .sum()
 }
 
 /// Least squares of `r` on the columns over the points `keep` marks (all if `None`):
@@ -502,10 +522,13 @@ impl Search<'_, '_> {
 }
 
 impl Search<'_, '_> {
-    /// The swap pass: an earlier effect (not forced, not the one just accepted) replaced by
-    /// one of `alternatives` (the round's next-best candidates, at their fitted values) when
-    /// the swapped stack, refit, has a lower BIC — a first pick that was a stand-in for what
-    /// the second round makes visible gives way. Returns the stack and the swaps made.
+    /// The swap pass: an effect of the stack (not a forced one) replaced by one of
+    /// `alternatives` (the best not-accepted candidates of every round so far, at their fitted
+    /// values) when the swapped stack, refit, has a lower BIC; the best swap is made and the
+    /// pass repeated until no swap lowers BIC (at most once per effect). A first pick that
+    /// stood in for two effects gives way, and so does a later pick that stood in for a
+    /// candidate of an earlier round (two swaps in turn can replace both). Returns the stack
+    /// and the swaps made.
     fn swap(
         &mut self,
         mut stack: EffectStack,
@@ -513,30 +536,27 @@ impl Search<'_, '_> {
         alternatives: &[Candidate],
     ) -> Result<(EffectStack, Vec<String>)> {
         let mut swaps = Vec::new();
-        let Some(newest) = stack.effects.last().map(|e| e.name().to_string()) else {
-            return Ok((stack, swaps));
-        };
-        let now = self.current(&stack)?;
-        for i in 0..stack.effects.len() {
-            let name = stack.effects[i].name().to_string();
-            if name == newest || forced.contains(&name) {
-                continue;
-            }
+        for _ in 0..stack.effects.len() {
+            let now = self.current(&stack)?;
             let mut best: Option<(f64, EffectStack, String)> = None;
-            for alt in alternatives.iter().filter(|a| stack.effects.iter().all(|e| e.name() != a.name)) {
-                let mut trial = stack.clone();
-                trial.effects[i] = alt.fit.stack.effects[alt.free[0].0].clone();
-                let Ok(f) = self.refit_all(&now, &trial) else { continue };
-                let b = self.bic(&now, f.sse, param_count(&f.stack));
-                if b < now.bic && best.as_ref().is_none_or(|(bb, _, _)| b < *bb) {
-                    best = Some((b, f.stack, alt.name.clone()));
+            for i in 0..stack.effects.len() {
+                let name = stack.effects[i].name().to_string();
+                if forced.contains(&name) {
+                    continue;
+                }
+                for alt in alternatives.iter().filter(|a| stack.effects.iter().all(|e| e.name() != a.name)) {
+                    let mut trial = stack.clone();
+                    trial.effects[i] = alt.fit.stack.effects[alt.free[0].0].clone();
+                    let Ok(f) = self.refit_all(&now, &trial) else { continue };
+                    let b = self.bic(&now, f.sse, param_count(&f.stack));
+                    if b < now.bic && best.as_ref().is_none_or(|(bb, _, _)| b < *bb) {
+                        best = Some((b, f.stack, format!("{name} → {}", alt.name)));
+                    }
                 }
             }
-            if let Some((_, swapped, with)) = best {
-                swaps.push(format!("{name} → {with}"));
-                stack = swapped;
-                break;
-            }
+            let Some((_, swapped, what)) = best else { break };
+            swaps.push(what);
+            stack = swapped;
         }
         Ok((stack, swaps))
     }
@@ -569,8 +589,14 @@ pub fn select(
             rounds.push(round);
             break;
         };
-        let alternatives: Vec<Candidate> = round.iter().skip(1).take(SWAP_ALTERNATIVES).cloned().collect();
         rounds.push(round);
+        // The best not-accepted candidates of every round so far, this round's first.
+        let mut alternatives: Vec<Candidate> = Vec::new();
+        for r in rounds.iter().rev() {
+            let fresh = r.iter().skip(1).filter(|c| alternatives.iter().all(|a| a.name != c.name));
+            let fresh: Vec<Candidate> = fresh.filter(|c| !c.vetoed).take(SWAP_ALTERNATIVES).cloned().collect();
+            alternatives.extend(fresh);
+        }
         let (next, swaps) = search.swap(next, &forced, &alternatives)?;
         let (next, gone) = search.backward(next, &forced)?;
         stack = next;
