@@ -35,6 +35,10 @@ pub fn outcome_dict<'py>(py: Python<'py>, o: &StepOutcome) -> PyResult<Bound<'py
     if o.shape_error.is_finite() {
         d.set_item("shape_error_cm2", 1e4 * o.shape_error)?;
     }
+    if o.max_slope.is_finite() {
+        d.set_item("max_slope_rad", o.max_slope)?;
+        d.set_item("fidelity", o.fidelity.name())?;
+    }
     Ok(d)
 }
 

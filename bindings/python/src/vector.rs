@@ -133,7 +133,9 @@ impl NativeVecEnv {
 
     /// What the last step reported, as arrays: `success`, `collided`, `sim_unstable`,
     /// `displacement_cm`, `clearance_cm` (NaN where no roof was overhead), `shape_error_cm2`
-    /// (NaN except for TargetShape).
+    /// (NaN except for TargetShape), `max_slope_rad` (the step's largest slope; NaN after a
+    /// solver failure) and `fidelity` (a list of `"small_slope"` / `"exact"`: the model of
+    /// the step's steepest shape).
     fn last_outcomes<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let o: Vec<_> = self.venv.outcomes().copied().collect();
         let d = PyDict::new(py);
@@ -143,6 +145,8 @@ impl NativeVecEnv {
         d.set_item("displacement_cm", o.iter().map(|x| 100.0 * x.displacement).collect::<Vec<_>>().into_pyarray(py))?;
         d.set_item("clearance_cm", o.iter().map(|x| -100.0 * x.delta_max).collect::<Vec<_>>().into_pyarray(py))?;
         d.set_item("shape_error_cm2", o.iter().map(|x| 1e4 * x.shape_error).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("max_slope_rad", o.iter().map(|x| x.max_slope).collect::<Vec<_>>().into_pyarray(py))?;
+        d.set_item("fidelity", o.iter().map(|x| x.fidelity.name()).collect::<Vec<_>>())?;
         Ok(d)
     }
 

@@ -69,6 +69,10 @@ mod tests;
 
 pub use shape::{ElasticaShape, Reaction};
 
+/// The cubic Hermite interpolant of the shape's curve between nodes, its derivative and its
+/// stationary points (for queries on the curve outside this module: the exact clearance).
+pub(crate) use element::{hermite, hermite_slope, hermite_stationary};
+
 use crate::beam::ShapeProblem;
 use crate::error::{Error, Result};
 

@@ -10,7 +10,7 @@ use super::system::{node_reaction, GroundAt, NodeAngle, State};
 const MAXIMUM_PROBE: f64 = 1e-6;
 
 /// What a node is doing at the solution.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub(crate) enum NodeStatus {
     /// Above the ground.
     Free,
@@ -23,7 +23,7 @@ pub(crate) enum NodeStatus {
 }
 
 /// A point reaction of the solution.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Reaction {
     /// Where it acts (m of arc length).
     pub s: f64,
@@ -38,7 +38,7 @@ pub struct Reaction {
 /// in arc length on each segment, matching the nodal positions and tangents). `x` is the
 /// horizontal distance from the back end (`x(0) = 0`), `y` the height of the reference line.
 /// It also serves as the warm start of a later solve.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ElasticaShape {
     pub(crate) length: f64,
     pub(crate) s: Vec<f64>,
@@ -201,6 +201,25 @@ impl ElasticaShape {
         }
         let i = self.s.partition_point(|&v| v <= s);
         self.state.shear[i.clamp(1, ne) - 1]
+    }
+
+    /// True if the nodal arrays and the iterate have matching sizes, the nodes increase and
+    /// every value is finite (what a decoded snapshot must hold before a solver reads it).
+    pub fn is_consistent(&self) -> bool {
+        let n = self.s.len();
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        n >= 2
+            && [self.x.len(), self.y.len(), self.theta.len(), self.status.len()].iter().all(|&l| l == n)
+            && self.state.theta.len() == n - 1
+            && self.state.y.len() == n
+            && self.state.shear.len() == n - 1
+            && self.state.vertex.len() == n
+            && self.s.windows(2).all(|w| w[0] < w[1])
+            && [&self.s, &self.x, &self.y, &self.theta, &self.state.theta, &self.state.y, &self.state.shear]
+                .iter()
+                .all(|v| finite(v))
+            && self.length.is_finite()
+            && self.length > 0.0
     }
 
     /// `count` evenly spaced samples `[s, x, y]` along the rod.

@@ -31,7 +31,7 @@ pub enum NodeRow {
 }
 
 /// The iterate: everything the Newton system updates.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct State {
     /// Tangent angle of every segment, at its midpoint (rad).
     pub theta: Vec<f64>,

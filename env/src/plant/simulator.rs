@@ -1,6 +1,6 @@
 //! The crawl simulator behind the plant boundary: a phase ramp is [`Crawler::move_to`] (its
 //! sub-steps, bisected where the sticking contact switches, are the samples), the profile is
-//! the exact solved shape, snapshots are the simulator's bit-exact state.
+//! the solved shape of the simulator's fidelity (the elastica where it solved one), snapshots are the simulator's bit-exact state.
 
 use super::{check_command, Plant, PlantInfo, PlantState, Profile, Ramp, Sample};
 use crate::effects::EffectStack;
@@ -35,7 +35,7 @@ impl Plant for Crawler {
     }
 
     fn profile(&self) -> &dyn Profile {
-        self.shape()
+        self.crawl_shape().profile()
     }
 
     fn model_profile(&self, voltages: &[f64]) -> Option<Box<dyn Profile>> {
@@ -44,7 +44,7 @@ impl Plant for Crawler {
 
     fn ramp(&mut self, ramp: Ramp<'_>, on_sample: &mut dyn FnMut(&Sample<'_>)) -> Result<PhaseReport> {
         check_command(&Plant::info(self), ramp.target)?;
-        self.move_to(ramp.target, ramp.samples, ramp.roof, ramp.phase, |record, shape| {
+        self.move_to_shapes(ramp.target, ramp.samples, ramp.roof, ramp.phase, |record, shape| {
             on_sample(&Sample {
                 phase: record.phase,
                 fraction: record.fraction,
@@ -52,7 +52,7 @@ impl Plant for Crawler {
                 back_x: record.back_x,
                 front_x: record.front_x,
                 clearance: record.clearance,
-                profile: shape,
+                profile: shape.profile(),
                 time_s: None,
             })
         })

@@ -5,6 +5,7 @@
 use crate::error::{Error, Result};
 use crate::robot::Robot;
 use crate::sim::course::CourseSpec;
+use crate::sim::Fidelity;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -49,6 +50,9 @@ pub struct EnvConfig {
     pub substeps: Option<usize>,
     /// Friction near-tie threshold of the anchoring (0–0.5).
     pub tie: Option<f64>,
+    /// The shape model of the crawl: `"small_slope"`, `"exact"` (the elastica) or `"auto"`
+    /// (exact from the slope threshold on); see [`crate::sim::Fidelity`] (RoofCrawl, Gait).
+    pub fidelity: Option<Fidelity>,
     /// What an action means: `"voltage"` (default) or `"gait_fraction"` (RoofCrawl).
     pub action_mode: Option<String>,
     /// Safety margin of the roof loss (mm).

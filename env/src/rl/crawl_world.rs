@@ -14,6 +14,7 @@ use crate::robot::Robot;
 use crate::sim::course::Course;
 use crate::sim::crawl::{CrawlOptions, Crawler};
 use crate::sim::roof::{Roof, RoofLoss};
+use crate::sim::Fidelity;
 
 /// The world of a crawling task.
 #[derive(Clone, Debug)]
@@ -115,12 +116,17 @@ impl CrawlWorld {
     }
 }
 
-/// The simulator for `robot` with `config`'s sub-steps and tie threshold.
+/// The crawling tasks' fidelity when the option `fidelity` is not set (README "Fidelity at
+/// large slopes" states why, what it costs and what error it admits).
+pub const DEFAULT_FIDELITY: Fidelity = Fidelity::SmallSlope;
+
+/// The simulator for `robot` with `config`'s sub-steps, tie threshold and fidelity.
 pub(crate) fn simulator_for(robot: &Robot, config: &EnvConfig) -> Result<Crawler> {
     let defaults = CrawlOptions::default();
     let options = CrawlOptions {
         substeps: count("substeps", config.substeps, defaults.substeps, 1, 64)?,
         tie: super::config::non_negative("tie", config.tie, defaults.tie)?,
+        fidelity: config.fidelity.unwrap_or(DEFAULT_FIDELITY),
         ..defaults
     };
     Crawler::new(robot.clone(), options, 0.0)

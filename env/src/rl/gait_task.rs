@@ -21,6 +21,7 @@
 //!   (success); a failure of the shape solver (`sim_unstable`).
 //! - **Truncation**: at `max_episode_steps` (500 when made with `gymnasium.make`).
 //! - **Courses**: open ground by default (option `course` as for `RoofCrawl`).
+//! - **Fidelity**: option `fidelity` and the reported slope as for `RoofCrawl`.
 
 use super::action::action_of;
 use super::config::{count, EnvConfig};
@@ -173,6 +174,8 @@ impl<P: Plant> Task for GaitTask<P> {
             displacement: d,
             delta_max: p.worst_delta.unwrap_or(f64::NAN),
             shape_error: f64::NAN,
+            max_slope: p.max_slope,
+            fidelity: p.fidelity,
         })
     }
 

@@ -26,8 +26,9 @@ pub enum TaskKind {
 const COMMON_OPTIONS: [&str; 3] = ["robot", "substeps", "tie"];
 
 /// The options of the crawling tasks (a course, a reward from displacement and roof loss).
-const CRAWL_OPTIONS: [&str; 10] = [
+const CRAWL_OPTIONS: [&str; 11] = [
     "effects",
+    "fidelity",
     "course",
     "margin_mm",
     "displacement_scale_cm",

@@ -31,6 +31,11 @@
 //! - **Physics**: the robot file (option `robot`) and physical effects of the library, fixed or
 //!   drawn at every reset for domain randomisation (option `effects`, see
 //!   [`super::effects_option`]).
+//! - **Fidelity** (option `fidelity`): `"small_slope"` (the default), `"exact"` (the
+//!   geometrically exact elastica at every sub-step) or `"auto"` (exact where the small-slope
+//!   shape's slope reaches [`crate::sim::AUTO_SLOPE_THRESHOLD`]); every step reports its largest
+//!   slope and the model of its steepest shape ([`StepOutcome::max_slope`],
+//!   [`StepOutcome::fidelity`]; README "Fidelity at large slopes").
 
 use super::action::action_of;
 use super::config::EnvConfig;
@@ -46,7 +51,7 @@ use crate::plant::{Plant, PlantState, Ramp};
 use crate::render::scene::Scene;
 use crate::robot::VoltageLimits;
 use crate::sim::course::Course;
-use crate::sim::crawl::Crawler;
+use crate::sim::crawl::{Crawler, PhaseReport};
 use crate::sim::gait::Gait;
 use serde::{Deserialize, Serialize};
 
@@ -229,6 +234,7 @@ impl<P: Plant> Task for RoofCrawl<P> {
         self.gait.set_forward(&self.arch_voltages(voltages))?;
         let (back0, mut peak, mut collided, mut worst) = (self.plant.back_x(), f64::NEG_INFINITY, false, None);
         let arched = &mut self.arched;
+        let mut steepest = PhaseReport::default();
         for k in 0..self.gait.phases() {
             let ramp = Ramp::to(self.gait.phase(k).1).phase(k).under(self.world.roof());
             let report = self.plant.ramp(ramp, &mut |sample| {
@@ -244,6 +250,7 @@ impl<P: Plant> Task for RoofCrawl<P> {
             if let Some(d) = report.worst_delta {
                 worst = Some(worst.map_or(d, |w: f64| w.max(d)));
             }
+            steepest.note_slope(report.max_slope, report.fidelity);
         }
         let displacement = self.plant.back_x() - back0;
         for (a, &v) in self.previous_action.iter_mut().zip(voltages) {
@@ -262,6 +269,8 @@ impl<P: Plant> Task for RoofCrawl<P> {
             displacement,
             delta_max: worst.unwrap_or(f64::NAN),
             shape_error: f64::NAN,
+            max_slope: steepest.max_slope,
+            fidelity: steepest.fidelity,
         })
     }
 

@@ -180,6 +180,7 @@ impl Env {
                     sim_unstable: true,
                     delta_max: f64::NAN,
                     shape_error: f64::NAN,
+                    max_slope: f64::NAN,
                     ..StepOutcome::default()
                 }
             }

@@ -18,8 +18,9 @@ use serde::{Deserialize, Serialize};
 /// The leading bytes of a snapshot: format version 5 (3 held per-task variants with the
 /// simulator's state inline; 4 holds each task's own encoded state, with the plant's state
 /// inside, and an explicit fingerprint; 5 is 4's layout with the random draws taken through
-/// `rand`'s distributions, so the same stored state continues differently).
-pub const MAGIC: &[u8; 8] = b"IWSNAP05";
+/// `rand`'s distributions, so the same stored state continues differently; 6 holds every
+/// simulator shape with its exact (elastica) counterpart, for `fidelity = "exact" | "auto"`).
+pub const MAGIC: &[u8; 8] = b"IWSNAP06";
 
 /// The version of the fingerprint scheme (see [`fingerprint`]).
 const FINGERPRINT_VERSION: u32 = 1;
@@ -113,8 +114,15 @@ impl TaskState {
 pub(crate) fn check_plant_state(state: &PlantState) -> Result<()> {
     match state {
         PlantState::Simulator(crawler) => {
-            check_shape(&crawler.shape)?;
-            crawler.cycle_cache.iter().chain(crawler.split_cache.iter().flatten()).try_for_each(|(_, s)| check_shape(s))
+            let shapes = std::iter::once(&crawler.shape)
+                .chain(crawler.cycle_cache.iter().chain(crawler.split_cache.iter().flatten()).map(|(_, s)| s));
+            for s in shapes {
+                check_shape(&s.small)?;
+                if s.exact.as_ref().is_some_and(|e| !e.is_consistent()) {
+                    return Err(Error::invalid("snapshot", "holds an inconsistent exact (elastica) shape"));
+                }
+            }
+            Ok(())
         }
         _ => Ok(()),
     }

@@ -253,6 +253,8 @@ impl Task for TargetShape {
             displacement: f64::NAN,
             delta_max: f64::NAN,
             shape_error: self.error,
+            max_slope: self.shape.max_slope(),
+            fidelity: crate::sim::Fidelity::SmallSlope,
         })
     }
 

@@ -9,6 +9,7 @@ use crate::math::rng::Rng;
 use crate::render::scene::Scene;
 use crate::robot::VoltageLimits;
 use crate::sim::course::Course;
+use crate::sim::Fidelity;
 
 /// What a step reports besides the observation.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -31,6 +32,11 @@ pub struct StepOutcome {
     pub delta_max: f64,
     /// The shape error of `TargetShape` (mean squared height error, m²); NaN otherwise.
     pub shape_error: f64,
+    /// The largest slope magnitude of the step's shapes (rad): the small-slope model is off
+    /// by millimetres beyond a few tenths (README "Fidelity at large slopes").
+    pub max_slope: f64,
+    /// The model that produced the step's steepest shape (small-slope or exact).
+    pub fidelity: Fidelity,
 }
 
 /// One task: a robot (a [`crate::plant::Plant`]), its world and the rules of an episode.

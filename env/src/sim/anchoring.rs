@@ -9,6 +9,10 @@
 //! weights on either side of the median are nearly equal and the candidate motions differ,
 //! the anchor is *ambiguous*: a small change of friction would pick the other one.
 
+use super::fidelity::Geometry;
+use crate::beam::contact::ContactLoad;
+use crate::robot::Friction;
+
 /// One piece of the normal-force distribution: where it acts, its friction weight `μ N`, and
 /// how far that material point moves relative to the back end during the step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,6 +103,62 @@ pub fn switch_jump(atoms: &[Atom], old: usize, eps: f64, scratch: &mut Vec<Atom>
         };
     let jump = (one_end(true)? - one_end(false)?).abs();
     (jump > eps).then_some(jump)
+}
+
+/// Contact motions closer than this (m) are one motion: the anchoring's ties, the switch
+/// test, and which contacts moved with the rigid shift (round-off of `x(s)`, far below the
+/// micrometre of the simulator's switch tolerance).
+pub const SAME_MOTION: f64 = 1e-9;
+/// A run of loads of one flat contact moves as one atom when the motions of its two ends
+/// agree to this (m): the zone lies flat in both shapes, so its points move together.
+const RIGID_RUN: f64 = 1e-12;
+
+/// The atoms of a move from the shape `old` to the shape `new` (both of one model): the
+/// contact loads of `old`, then those of `new`, each with half its friction weight (a
+/// trapezoid rule in time) and the motion `x_new(s) − x_old(s)` of its material point.
+/// Fills `atoms` (and uses `loads` as scratch); returns how many atoms come from `old`.
+pub(crate) fn move_atoms(
+    (old, new): (&dyn Geometry, &dyn Geometry),
+    friction: &Friction,
+    loads: &mut Vec<ContactLoad>,
+    atoms: &mut Vec<Atom>,
+) -> usize {
+    atoms.clear();
+    let mut old_atoms = 0;
+    for from_old in [true, false] {
+        if from_old {
+            old.loads(loads)
+        } else {
+            new.loads(loads)
+        }
+        // Loads of one contact in one friction zone move together when the contact lies
+        // flat in both shapes: one atom then, checked at the group's two ends.
+        let mut i = 0;
+        while i < loads.len() {
+            let (c, zone) = (loads[i].contact, friction.zone_at(loads[i].s));
+            let mut j = i + 1;
+            while j < loads.len() && loads[j].contact == c && friction.zone_at(loads[j].s) == zone {
+                j += 1;
+            }
+            let mu = friction.mu_at(loads[i].s);
+            let dx = |s: f64| new.x_at(s) - old.x_at(s);
+            let (d0, d1) = (dx(loads[i].s), dx(loads[j - 1].s));
+            if j - i > 2 && (d0 - d1).abs() <= RIGID_RUN {
+                let normal: f64 = loads[i..j].iter().map(|l| l.normal.max(0.0)).sum();
+                atoms.push(Atom { s: loads[i].s, weight: 0.5 * mu * normal, dx: d0 });
+            } else {
+                for l in &loads[i..j] {
+                    let d = if l.s == loads[i].s { d0 } else { dx(l.s) };
+                    atoms.push(Atom { s: l.s, weight: 0.5 * mu * l.normal.max(0.0), dx: d });
+                }
+            }
+            i = j;
+        }
+        if from_old {
+            old_atoms = atoms.len();
+        }
+    }
+    old_atoms
 }
 
 #[cfg(test)]

@@ -15,17 +15,25 @@
 //! ([`super::clearance`]). The roof is a constraint to respect, not an obstacle the robot
 //! pushes against: a collision is reported, not simulated.
 
-use super::anchoring::{anchor, switch_jump, Anchor, Atom};
+use super::anchoring::{anchor, move_atoms, switch_jump, Anchor, Atom, SAME_MOTION};
 use super::clearance::shape_clearance;
 use super::cycle_memory::{CycleMemory, Move, Slot, Stamp};
+use super::exact_clearance::exact_clearance;
+use super::fidelity::{solve_exact, CrawlShape, Fidelity};
 use super::gait::Gait;
 use super::roof::{Clearance, Roof, RoofLoss};
 use crate::beam::contact::ContactLoad;
 use crate::beam::{Shape, ShapeProblem, SolveStats, SolverOptions};
-use crate::effects::{AppliedEffect, EffectStack};
+use crate::effects::EffectStack;
+use crate::elastica::{ElasticaOptions, ElasticaShape};
 use crate::error::{Error, Result};
 use crate::robot::{FrictionZone, Robot};
 use crate::sim::voltage_path::PathSolver;
+
+pub use super::report::{CrawlCounters, CycleReport, PhaseReport, StepRecord};
+pub use state::CrawlerState;
+
+mod state;
 
 /// A sub-step inside which the contact that sticks switches is bisected while the shifts
 /// its two ends' contact weights would choose differ by more than this (m): the error of a
@@ -37,14 +45,6 @@ const MAX_REFINEMENT: u32 = 10;
 /// cost of a step and the memory of the cross-cycle cache; 3 000 random-voltage cycles
 /// needed 23 at most).
 const MAX_SPLITS: usize = 32;
-
-/// Contact motions closer than this (m) are one motion: the anchoring's ties, the switch
-/// test, and which contacts moved with the rigid shift (round-off of `x(s)`, far below the
-/// micrometre of [`SWITCH_TOLERANCE`]).
-const SAME_MOTION: f64 = 1e-9;
-/// A run of loads of one flat contact moves as one atom when the motions of its two ends
-/// agree to this (m): the zone lies flat in both shapes, so its points move together.
-const RIGID_RUN: f64 = 1e-12;
 /// A restored shape belongs to the robot when its length matches to this fraction.
 const LENGTH_MATCH: f64 = 1e-9;
 
@@ -55,112 +55,24 @@ pub struct CrawlOptions {
     pub substeps: usize,
     /// Near-tie share of the friction weight for the ambiguity flag.
     pub tie: f64,
-    /// Shape-solver settings.
+    /// Shape-solver settings (small-slope).
     pub solver: SolverOptions,
+    /// Which shape model the crawl runs on (see [`Fidelity`]).
+    pub fidelity: Fidelity,
+    /// Settings of the exact (elastica) solves.
+    pub elastica: ElasticaOptions,
 }
 
 impl Default for CrawlOptions {
     fn default() -> Self {
-        Self { substeps: 8, tie: 0.05, solver: SolverOptions::default() }
+        Self {
+            substeps: 8,
+            tie: 0.05,
+            solver: SolverOptions::default(),
+            fidelity: Fidelity::default(),
+            elastica: ElasticaOptions::default(),
+        }
     }
-}
-
-/// What happened in one sub-step.
-#[derive(Clone, Debug, PartialEq)]
-pub struct StepRecord {
-    /// Phase index within the cycle.
-    pub phase: usize,
-    /// Sub-step index within the phase (1-based: 1 … substeps); a bisected sub-step's
-    /// records share it.
-    pub substep: usize,
-    /// Fraction of the phase's voltage ramp reached (1 at the phase's end).
-    pub fraction: f64,
-    /// Voltages at the end of the sub-step.
-    pub voltages: Vec<f64>,
-    /// World x of the back end (m).
-    pub back_x: f64,
-    /// World x of the front end (m).
-    pub front_x: f64,
-    /// Rigid shift of this sub-step (m).
-    pub shift: f64,
-    /// Friction zone of the contact that stuck.
-    pub anchored: FrictionZone,
-    /// True if the anchor was a near-tie.
-    pub ambiguous: bool,
-    /// Clearance under the roof, if there is one.
-    pub clearance: Option<Clearance>,
-}
-
-/// The outcome of one phase.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct PhaseReport {
-    /// Displacement of the back end (m).
-    pub back: f64,
-    /// Displacement of the front end (m).
-    pub front: f64,
-    /// Which zones anchored, in order of occurrence (consecutive repeats merged).
-    pub anchors: Vec<FrictionZone>,
-    /// True if any sub-step's anchor was ambiguous.
-    pub ambiguous: bool,
-    /// Sum over the sub-steps of how much the shift would change had their near-ties gone
-    /// the other way (m): an uncertainty of the displacement.
-    pub ambiguity: f64,
-    /// The worst (largest) `Δy_max` over the phase's sub-steps (m), if under a roof.
-    pub worst_delta: Option<f64>,
-    /// True if any sub-step collided with the safety line.
-    pub collided: bool,
-}
-
-/// The outcome of one gait cycle.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct CycleReport {
-    /// Displacement of the back end over the cycle (m): the displacement per cycle.
-    pub displacement: f64,
-    /// Displacement of the front end (m).
-    pub front_displacement: f64,
-    /// Per-phase reports.
-    pub phases: Vec<PhaseReport>,
-    /// True if any anchor was ambiguous.
-    pub ambiguous: bool,
-    /// Sum of the phases' [`PhaseReport::ambiguity`] (m).
-    pub ambiguity: f64,
-    /// The worst `Δy_max` of the cycle (m), if under a roof: the smallest clearance is its
-    /// negative.
-    pub worst_delta: Option<f64>,
-    /// True if the robot crossed the safety line anywhere in the cycle.
-    pub collided: bool,
-    /// The largest roof loss of the cycle (m), if under a roof.
-    pub worst_loss: Option<f64>,
-}
-
-/// What the simulator has cost since it was made (not part of its state: a restored
-/// simulator keeps counting).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct CrawlCounters {
-    /// Shapes solved (warm, cold or taken from the cycle memory).
-    pub solves: u64,
-    /// Factorisations of the banded system, over every solve.
-    pub factorizations: u64,
-    /// Samples reported (moves committed).
-    pub samples: u64,
-}
-
-/// The dynamic state of a [`Crawler`] (see [`Crawler::state`]).
-#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
-pub struct CrawlerState {
-    /// Current voltages (V).
-    pub voltages: Vec<f64>,
-    /// World x of the back end (m).
-    pub back_x: f64,
-    /// Current shape.
-    pub shape: Shape,
-    /// The last cycle's sub-step shapes (warm starts of the next cycle).
-    pub cycle_cache: Vec<(Vec<f64>, Shape)>,
-    /// The last cycle's bisection midpoints, per sub-step.
-    pub split_cache: Vec<Vec<(Vec<f64>, Shape)>>,
-    /// Parameters of the physical effects acting (one list per effect of
-    /// [`Crawler::effects`]).
-    pub effect_params: Vec<Vec<f64>>,
 }
 
 /// The simulator: one robot, its current shape and position.
@@ -170,7 +82,9 @@ pub struct Crawler {
     options: CrawlOptions,
     path: PathSolver,
     problem: ShapeProblem,
-    shape: Shape,
+    /// The problem of a hand-over counterpart (see [`Crawler::anchor_move`]).
+    other_problem: ShapeProblem,
+    shape: CrawlShape,
     voltages: Vec<f64>,
     back_x: f64,
     loads: Vec<ContactLoad>,
@@ -184,7 +98,7 @@ pub struct Crawler {
     /// Physical effects acting on the robot (none: the plain model).
     effects: EffectStack,
     /// Shape buffers of sub-step ends and midpoints (reused).
-    spare: Vec<Shape>,
+    spare: Vec<CrawlShape>,
     /// Scratch of [`switch_jump`].
     one_end: Vec<Atom>,
     /// Solves and samples so far.
@@ -203,13 +117,15 @@ impl Crawler {
         let zeros = vec![0.0; robot.actuator_count()];
         let problem = robot.problem(&zeros)?;
         let mut path = PathSolver::new(&robot, options.solver)?;
-        let shape = path.solver_mut().solve(&problem)?;
+        options.elastica.validate()?;
+        let small = path.solver_mut().solve(&problem)?;
         let mut c = Self {
             robot,
             options,
             path,
+            other_problem: problem.clone(),
             problem,
-            shape,
+            shape: CrawlShape { small, exact: None, slope: 0.0 },
             voltages: zeros,
             back_x: 0.0,
             loads: Vec::new(),
@@ -223,58 +139,6 @@ impl Crawler {
         };
         c.reset(back_x, None)?;
         Ok(c)
-    }
-
-    /// The simulator's state: what, with the robot and the options, determines every later
-    /// step bit for bit (the solver's caches do not).
-    pub fn state(&self) -> CrawlerState {
-        let (cycle_cache, split_cache) = self.memory.shapes();
-        CrawlerState {
-            voltages: self.voltages.clone(),
-            back_x: self.back_x,
-            shape: self.shape.clone(),
-            cycle_cache,
-            split_cache,
-            effect_params: self.effects.effects.iter().map(|e| e.params.clone()).collect(),
-        }
-    }
-
-    /// Restores a state from [`Crawler::state`] of a simulator of the same robot.
-    pub fn restore(&mut self, state: &CrawlerState) -> Result<()> {
-        let n = self.robot.actuator_count();
-        let bad_length =
-            |s: &Shape| s.is_solved() && (s.length() - self.robot.length()).abs() > LENGTH_MATCH * self.robot.length();
-        let cached = || state.cycle_cache.iter().chain(state.split_cache.iter().flatten());
-        if state.voltages.len() != n || cached().any(|(v, _)| v.len() != n && !v.is_empty()) {
-            return Err(Error::invalid("crawler state", format!("voltages are not for {n} actuators")));
-        }
-        if !state.shape.is_solved() || bad_length(&state.shape) || cached().any(|(_, s)| bad_length(s)) {
-            return Err(Error::invalid("crawler state", "its shapes do not belong to this robot"));
-        }
-        crate::error::finite("crawler state back_x", state.back_x)?;
-        if state.effect_params.len() != self.effects.effects.len() {
-            return Err(Error::invalid(
-                "crawler state",
-                format!(
-                    "holds {} effects, the simulator has {}",
-                    state.effect_params.len(),
-                    self.effects.effects.len()
-                ),
-            ));
-        }
-        let mut effects = self.effects.clone();
-        for (applied, params) in effects.effects.iter_mut().zip(&state.effect_params) {
-            *applied = AppliedEffect::new(applied.effect.clone(), params.clone())?;
-        }
-        self.effects = effects;
-        self.voltages.clone_from(&state.voltages);
-        self.back_x = state.back_x;
-        self.shape.clone_from(&state.shape);
-        self.memory.restore(&state.cycle_cache, &state.split_cache);
-        self.here = None;
-        // Restored shapes are never the solver's own last solution.
-        self.shape.solve_id = 0;
-        Ok(())
     }
 
     /// The physical effects acting on the robot.
@@ -300,7 +164,14 @@ impl Crawler {
             None => vec![0.0; self.robot.actuator_count()],
         };
         self.effects.build(&self.robot, &v, &mut self.problem)?;
-        self.path.solver_mut().solve_cold_into(&self.problem, &mut self.shape)?;
+        self.path.solver_mut().solve_cold_into(&self.problem, &mut self.shape.small)?;
+        self.shape.exact = if self.options.fidelity.solves_exactly(self.shape.small.max_slope()) {
+            self.counters.exact_solves += 1;
+            Some(solve_exact(&self.problem, &self.options.elastica, None)?)
+        } else {
+            None
+        };
+        self.shape.find_slope();
         self.voltages = v;
         self.back_x = back_x;
         self.here = None;
@@ -322,8 +193,14 @@ impl Crawler {
         CrawlCounters { factorizations: self.path.solver().factorizations(), ..self.counters }
     }
 
-    /// The current shape.
+    /// The current small-slope shape (always solved; at `fidelity = "exact"` or above the
+    /// `auto` threshold the crawl uses the exact one, see [`Crawler::crawl_shape`]).
     pub fn shape(&self) -> &Shape {
+        &self.shape.small
+    }
+
+    /// The current shape with its exact counterpart, if solved.
+    pub fn crawl_shape(&self) -> &CrawlShape {
         &self.shape
     }
 
@@ -344,13 +221,16 @@ impl Crawler {
 
     /// The top-surface clearance of the current shape under `roof`.
     pub fn clearance(&self, roof: &Roof, loss: &RoofLoss) -> Clearance {
-        shape_clearance(&self.shape, self.back_x, self.robot.thickness(), roof, loss)
+        match &self.shape.exact {
+            Some(e) => exact_clearance(e, self.back_x, self.robot.thickness(), roof, loss),
+            None => shape_clearance(&self.shape.small, self.back_x, self.robot.thickness(), roof, loss),
+        }
     }
 
     /// Ramps the voltages from the current state to `target` in `substeps` sub-steps
     /// (the options' default when `None`), calling `on_step` with the record and the new
-    /// shape after each. A sub-step inside which the contact that sticks switches is bisected
-    /// (down to 2⁻¹⁰ of it), so `on_step` may see more records than sub-steps.
+    /// small-slope shape after each. A sub-step inside which the contact that sticks switches
+    /// is bisected (down to 2⁻¹⁰ of it), so `on_step` may see more records than sub-steps.
     pub fn move_to(
         &mut self,
         target: &[f64],
@@ -358,6 +238,19 @@ impl Crawler {
         roof: Option<(&Roof, &RoofLoss)>,
         phase: usize,
         mut on_step: impl FnMut(&StepRecord, &Shape),
+    ) -> Result<PhaseReport> {
+        self.move_to_shapes(target, substeps, roof, phase, |r, s| on_step(r, &s.small))
+    }
+
+    /// [`Crawler::move_to`], calling `on_step` with the record and the new [`CrawlShape`]
+    /// (its exact shape too, when solved).
+    pub fn move_to_shapes(
+        &mut self,
+        target: &[f64],
+        substeps: Option<usize>,
+        roof: Option<(&Roof, &RoofLoss)>,
+        phase: usize,
+        mut on_step: impl FnMut(&StepRecord, &CrawlShape),
     ) -> Result<PhaseReport> {
         self.robot.check_voltages(target)?;
         let n = substeps.unwrap_or(self.options.substeps).max(1);
@@ -391,15 +284,15 @@ impl Crawler {
         &mut self,
         ramp: &mut Ramp<'_>,
         span: (f64, f64),
-        (end, end_stamp): (&mut Shape, Option<Stamp>),
+        (end, end_stamp): (&mut CrawlShape, Option<Stamp>),
         depth: u32,
         report: &mut PhaseReport,
-        on_step: &mut dyn FnMut(&StepRecord, &Shape),
+        on_step: &mut dyn FnMut(&StepRecord, &CrawlShape),
     ) -> Result<()> {
         let recalled = self.memory.recall(self.here, end_stamp);
         let (step, switch) = match recalled {
             Some(m) => (m.anchor, m.switch),
-            None => self.anchor_move(end),
+            None => self.anchor_move(end, &ramp.at(span.1))?,
         };
         if switch.is_some_and(|jump| jump > SWITCH_TOLERANCE) && depth < MAX_REFINEMENT && ramp.slot.1 < MAX_SPLITS {
             let middle = 0.5 * (span.0 + span.1);
@@ -434,6 +327,8 @@ impl Crawler {
         }
         report.ambiguous |= step.ambiguous;
         report.ambiguity += step.spread;
+        let (max_slope, fidelity) = (self.shape.max_slope(), self.shape.fidelity());
+        report.note_slope(max_slope, fidelity);
         let clearance = ramp.roof.map(|(r, l)| self.clearance(r, l));
         if let Some(c) = clearance {
             if c.delta_max.is_finite() {
@@ -452,18 +347,32 @@ impl Crawler {
             anchored: zone,
             ambiguous: step.ambiguous,
             clearance,
+            max_slope,
+            fidelity,
         };
         self.counters.samples += 1;
         on_step(&record, &self.shape);
         Ok(())
     }
 
-    /// One gait cycle from the current state (normally the gait's first state).
+    /// One gait cycle from the current state (normally the gait's first state), calling
+    /// `on_step` with each record and the new small-slope shape.
     pub fn run_cycle(
         &mut self,
         gait: &Gait,
         roof: Option<(&Roof, &RoofLoss)>,
         mut on_step: impl FnMut(&StepRecord, &Shape),
+    ) -> Result<CycleReport> {
+        self.run_cycle_shapes(gait, roof, |r, s| on_step(r, &s.small))
+    }
+
+    /// [`Crawler::run_cycle`], calling `on_step` with the new [`CrawlShape`] (its exact shape
+    /// too, when solved).
+    pub fn run_cycle_shapes(
+        &mut self,
+        gait: &Gait,
+        roof: Option<(&Roof, &RoofLoss)>,
+        mut on_step: impl FnMut(&StepRecord, &CrawlShape),
     ) -> Result<CycleReport> {
         if gait.actuators() != self.robot.actuator_count() {
             return Err(Error::invalid(
@@ -475,7 +384,10 @@ impl Crawler {
         let mut report = CycleReport::default();
         for k in 0..gait.phases() {
             let (_, to) = gait.phase(k);
-            let p = self.move_to(to, None, roof, k, &mut on_step)?;
+            let p = self.move_to_shapes(to, None, roof, k, &mut on_step)?;
+            if p.max_slope > report.max_slope || (p.max_slope == report.max_slope && p.fidelity == Fidelity::Exact) {
+                (report.max_slope, report.fidelity) = (p.max_slope, p.fidelity);
+            }
             report.ambiguous |= p.ambiguous;
             report.ambiguity += p.ambiguity;
             report.collided |= p.collided;
@@ -509,19 +421,26 @@ impl Crawler {
     }
 
     /// Solves the shape at `v` into `out`, from the current state, and remembers it at
-    /// `slot` of the cycle for the next cycle; returns its stamp in the memory.
-    fn solve_at(&mut self, v: &[f64], slot: Slot, out: &mut Shape) -> Result<Option<Stamp>> {
+    /// `slot` of the cycle for the next cycle; returns its stamp in the memory. The exact
+    /// shape is solved too when the fidelity asks for it, warm from the same start as the
+    /// small-slope one.
+    fn solve_at(&mut self, v: &[f64], slot: Slot, out: &mut CrawlShape) -> Result<Option<Stamp>> {
         self.counters.solves += 1;
         let distance = |a: &[f64]| a.iter().zip(v).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
         let cached = self.memory.get(slot).filter(|(cv, _)| distance(cv) < distance(&self.voltages));
         match cached {
             // The same voltages as this solve of the last cycle: the same problem, whose
             // (unique) exact solution is the remembered shape. Take it as it is.
-            Some((cv, shape)) if cv == v && !shape.stats().approximate => {
+            Some((cv, shape)) if cv == v && !shape.small.stats().approximate => {
                 out.clone_from(shape);
-                let reused =
-                    SolveStats { factorizations: 0, refinements: 0, warm: true, restarted: false, ..shape.stats() };
-                out.stats = reused;
+                let reused = SolveStats {
+                    factorizations: 0,
+                    refinements: 0,
+                    warm: true,
+                    restarted: false,
+                    ..shape.small.stats()
+                };
+                out.small.stats = reused;
                 return Ok(self.memory.stamp(slot));
             }
             _ => {
@@ -531,60 +450,65 @@ impl Crawler {
                 self.path.solve(
                     &self.problem,
                     |v, p| effects.build(robot, v, p),
-                    (&self.voltages, &self.shape),
-                    cached.map(|(_, shape)| shape),
+                    (&self.voltages, &self.shape.small),
+                    cached.map(|(_, shape)| &shape.small),
                     v,
-                    out,
+                    &mut out.small,
                 )?;
             }
         }
         // Every sub-step asks for the peak (roof clearance, pictures); found now, the
         // remembered copy carries it to the next cycle.
-        out.peak();
+        out.small.peak();
+        let small_slope = out.small.max_slope();
+        out.exact = if self.options.fidelity.solves_exactly(small_slope) {
+            let warm = cached.and_then(|(_, s)| s.exact.as_ref()).or(self.shape.exact.as_ref());
+            self.counters.exact_solves += 1;
+            Some(solve_exact(&self.problem, &self.options.elastica, warm)?)
+        } else {
+            None
+        };
+        out.slope = match &out.exact {
+            Some(e) => e.max_angle(),
+            None => small_slope,
+        };
         Ok(Some(self.memory.store(slot, v, out)))
     }
 
-    /// Anchors the move from the current shape to `new` (fills `self.atoms`). Also returns,
-    /// when the contact that sticks switches inside the move (where the trapezoid weights
-    /// blend two motions), the size of the jump (see [`switch_jump`]).
-    fn anchor_move(&mut self, new: &Shape) -> (Anchor, Option<f64>) {
-        self.atoms.clear();
-        let mut old_atoms = 0;
-        for from_old in [true, false] {
-            let (source, old) = if from_old { (&self.shape, &self.shape) } else { (new, &self.shape) };
-            source.contact_loads(&mut self.loads);
-            // Loads of one contact in one friction zone move together when the contact lies
-            // flat in both shapes: one atom then, checked at the group's two ends.
-            let mut i = 0;
-            while i < self.loads.len() {
-                let (c, zone) = (self.loads[i].contact, self.robot.friction.zone_at(self.loads[i].s));
-                let mut j = i + 1;
-                while j < self.loads.len()
-                    && self.loads[j].contact == c
-                    && self.robot.friction.zone_at(self.loads[j].s) == zone
-                {
-                    j += 1;
-                }
-                let mu = self.robot.friction.mu_at(self.loads[i].s);
-                let dx = |s: f64| new.x_of(s) - old.x_of(s);
-                let (d0, d1) = (dx(self.loads[i].s), dx(self.loads[j - 1].s));
-                if j - i > 2 && (d0 - d1).abs() <= RIGID_RUN {
-                    let normal: f64 = self.loads[i..j].iter().map(|l| l.normal.max(0.0)).sum();
-                    self.atoms.push(Atom { s: self.loads[i].s, weight: 0.5 * mu * normal, dx: d0 });
-                } else {
-                    for l in &self.loads[i..j] {
-                        let d = if l.s == self.loads[i].s { d0 } else { dx(l.s) };
-                        self.atoms.push(Atom { s: l.s, weight: 0.5 * mu * l.normal.max(0.0), dx: d });
-                    }
-                }
-                i = j;
+    /// Anchors the move from the current shape to `new`, solved at `new_voltages` (fills
+    /// `self.atoms`). Also returns, when the contact that sticks switches inside the move
+    /// (where the trapezoid weights blend two motions), the size of the jump (see
+    /// [`switch_jump`]). Both ends are taken in one model: a move between a small-slope and
+    /// an exact shape (a crossing of the `auto` threshold) is anchored on the exact model,
+    /// with the missing end's exact counterpart solved for it.
+    fn anchor_move(&mut self, new: &CrawlShape, new_voltages: &[f64]) -> Result<(Anchor, Option<f64>)> {
+        let counterpart: Option<ElasticaShape> = match (&self.shape.exact, &new.exact) {
+            (None, Some(end)) => {
+                let start_voltages = self.voltages.clone();
+                Some(self.exact_counterpart(&start_voltages, end)?)
             }
-            if from_old {
-                old_atoms = self.atoms.len();
+            (Some(start), None) => {
+                let start = start.clone();
+                Some(self.exact_counterpart(new_voltages, &start)?)
             }
-        }
+            _ => None,
+        };
+        let pair: (&dyn super::fidelity::Geometry, &dyn super::fidelity::Geometry) =
+            match (&self.shape.exact, &new.exact, &counterpart) {
+                (None, Some(end), Some(start)) => (start, end),
+                (Some(start), None, Some(end)) => (start, end),
+                _ => (self.shape.geometry(), new.geometry()),
+            };
+        let old_atoms = move_atoms(pair, &self.robot.friction, &mut self.loads, &mut self.atoms);
         let switch = switch_jump(&self.atoms, old_atoms, SAME_MOTION, &mut self.one_end);
-        (anchor(&mut self.atoms, self.options.tie, SAME_MOTION), switch)
+        Ok((anchor(&mut self.atoms, self.options.tie, SAME_MOTION), switch))
+    }
+
+    /// The exact shape at `voltages`, warm from `near` (the other end of a hand-over move).
+    fn exact_counterpart(&mut self, voltages: &[f64], near: &ElasticaShape) -> Result<ElasticaShape> {
+        self.effects.build(&self.robot, voltages, &mut self.other_problem)?;
+        self.counters.exact_solves += 1;
+        solve_exact(&self.other_problem, &self.options.elastica, Some(near))
     }
 }
 

@@ -12,7 +12,7 @@
 //! its two ends, so it can never be applied to shapes that were solved again since.
 
 use super::anchoring::Anchor;
-use crate::beam::Shape;
+use super::fidelity::CrawlShape;
 use crate::robot::FrictionZone;
 
 /// Which solve of a cycle a shape is.
@@ -28,7 +28,7 @@ pub enum Slot {
 pub type Stamp = (Slot, u64);
 
 /// Shapes with the voltages they were solved at.
-pub type Solved = Vec<(Vec<f64>, Shape)>;
+pub type Solved = Vec<(Vec<f64>, CrawlShape)>;
 
 /// How a committed move went: enough to commit it again without anchoring it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -47,7 +47,7 @@ pub struct Move {
 #[derive(Clone, Debug, Default)]
 struct Entry {
     voltages: Vec<f64>,
-    shape: Shape,
+    shape: CrawlShape,
     generation: u64,
     /// The committed move that ended at this shape (its generation), if remembered.
     arrival: Option<(u64, Move)>,
@@ -86,17 +86,17 @@ impl CycleMemory {
     }
 
     /// The shape solved at `slot` in the last cycle, with its voltages.
-    pub fn get(&self, slot: Slot) -> Option<(&[f64], &Shape)> {
-        self.entry(slot).filter(|e| e.shape.is_solved()).map(|e| (e.voltages.as_slice(), &e.shape))
+    pub fn get(&self, slot: Slot) -> Option<(&[f64], &CrawlShape)> {
+        self.entry(slot).filter(|e| e.shape.small.is_solved()).map(|e| (e.voltages.as_slice(), &e.shape))
     }
 
     /// The stamp of the shape stored at `slot`.
     pub fn stamp(&self, slot: Slot) -> Option<Stamp> {
-        self.entry(slot).filter(|e| e.shape.is_solved()).map(|e| (slot, e.generation))
+        self.entry(slot).filter(|e| e.shape.small.is_solved()).map(|e| (slot, e.generation))
     }
 
     /// Stores `shape`, solved at `voltages`, at `slot`; returns its stamp.
-    pub fn store(&mut self, slot: Slot, voltages: &[f64], shape: &Shape) -> Stamp {
+    pub fn store(&mut self, slot: Slot, voltages: &[f64], shape: &CrawlShape) -> Stamp {
         self.generations += 1;
         let generation = self.generations;
         let e = self.entry_mut(slot);
@@ -141,7 +141,7 @@ impl CycleMemory {
 
     /// Replaces the memory with stored shapes from [`CycleMemory::shapes`] (no moves
     /// remembered; every shape gets a fresh generation).
-    pub fn restore(&mut self, substeps: &[(Vec<f64>, Shape)], splits: &[Solved]) {
+    pub fn restore(&mut self, substeps: &[(Vec<f64>, CrawlShape)], splits: &[Solved]) {
         self.clear();
         for (k, (v, s)) in substeps.iter().enumerate() {
             self.store(Slot::Substep(k), v, s);
@@ -153,7 +153,7 @@ impl CycleMemory {
         }
         // Restored shapes are never the solver's own last solution.
         for e in self.substeps.iter_mut().chain(self.splits.iter_mut().flatten()) {
-            e.shape.solve_id = 0;
+            e.shape.small.solve_id = 0;
         }
     }
 }
@@ -162,8 +162,12 @@ impl CycleMemory {
 mod tests {
     use super::*;
 
-    fn solved() -> Shape {
-        crate::robot::Robot::default_robot().solve_shape(&[0.0; 5]).unwrap()
+    fn solved() -> CrawlShape {
+        CrawlShape {
+            small: crate::robot::Robot::default_robot().solve_shape(&[0.0; 5]).unwrap(),
+            exact: None,
+            slope: 0.0,
+        }
     }
 
     fn a_move(from: Stamp) -> Move {

@@ -6,13 +6,18 @@ pub(crate) mod clearance;
 pub(crate) mod course;
 pub(crate) mod crawl;
 pub(crate) mod cycle_memory;
+pub(crate) mod exact_clearance;
+pub(crate) mod fidelity;
 pub(crate) mod gait;
+pub(crate) mod report;
 pub(crate) mod roof;
 pub(crate) mod voltage_path;
 
 pub use clearance::shape_clearance;
 pub use course::{Course, CourseSpec, RoofFamily};
 pub use crawl::{CrawlCounters, CrawlOptions, Crawler, CrawlerState, CycleReport, PhaseReport, StepRecord};
+pub use exact_clearance::exact_clearance;
+pub use fidelity::{CrawlShape, Fidelity, AUTO_SLOPE_THRESHOLD};
 pub use gait::{forward_states, Gait};
 pub use roof::{
     Clearance, OpenSpec, PiecewiseSpec, Roof, RoofFile, RoofLoss, RoofSpec, SinusoidalSpec, SlantedSpec, StepSpec,

@@ -98,7 +98,9 @@ class InchwormEnv(gym.Env):
     def step(self, action: Any):
         """One step; returns ``(obs, reward, terminated, truncated, info)`` with a Python float
         reward, Python bools and ``info`` holding ``success``, ``collided``, ``sim_unstable``,
-        ``displacement_cm`` and, where they apply, ``clearance_cm`` and ``shape_error_cm2``.
+        ``displacement_cm``, ``max_slope_rad`` (the step's largest slope) with ``fidelity``
+        (``"small_slope"`` or ``"exact"``: the model of the step's steepest shape; both absent
+        after a solver failure) and, where they apply, ``clearance_cm`` and ``shape_error_cm2``.
         ``truncated`` is always False here: the time limit is ``gymnasium.make``'s ``TimeLimit``."""
         a = as_action(action, self.action_space.shape)
         obs, reward, terminated, info = self._native.step(a)
@@ -193,7 +195,9 @@ class RoofCrawlEnv(InchwormEnv):
       effects of the library, a list or one string, such as
       ``["precurvature:kappa0_per_m=0.3"]``; a value written ``lo..hi`` is drawn at every
       reset — domain randomisation), ``action_mode`` (``"voltage"`` or ``"gait_fraction"``),
-      ``substeps`` (8),
+      ``substeps`` (8), ``fidelity`` (``"small_slope"`` (default), ``"exact"``: the
+      geometrically exact elastica at every sub-step, or ``"auto"``: exact where the slope
+      reaches 0.12 rad; README "Fidelity at large slopes"),
       ``tie`` (0.05), ``margin_mm`` (1), ``roof_samples``, ``lookahead`` and the reward options.
     """
 

@@ -147,8 +147,14 @@ class InchwormVectorEnv(gym.vector.VectorEnv):
     def _outcome_info(self, mask: np.ndarray) -> dict[str, Any]:
         """The single environment's info keys as batched arrays with ``_key`` masks."""
         out: dict[str, Any] = {}
-        for key, values in self._native.last_outcomes().items():
-            present = mask & ~np.isnan(values) if values.dtype.kind == "f" else mask
+        outcomes = self._native.last_outcomes()
+        for key, values in outcomes.items():
+            values = np.asarray(values)
+            if key == "fidelity":
+                # Reported with the slope it belongs to (none after a solver failure).
+                present = mask & ~np.isnan(outcomes["max_slope_rad"])
+            else:
+                present = mask & ~np.isnan(values) if values.dtype.kind == "f" else mask
             if present.any():
                 out[key] = values
                 out["_" + key] = present

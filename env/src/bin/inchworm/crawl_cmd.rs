@@ -2,11 +2,11 @@
 
 use crate::{parse_voltages, warn_limits, write_file, Common};
 use inchworm::beam::Shape;
-use inchworm::render::robot_scene;
+use inchworm::render::robot_scene::{self, PROFILE_POINTS};
 use inchworm::render::scene::{Curve, Scene};
 use inchworm::render::svg::{render_svg, SvgOptions};
 use inchworm::sim::Gait;
-use inchworm::sim::{CrawlOptions, Crawler, StepRecord};
+use inchworm::sim::{CrawlOptions, Crawler, Fidelity, StepRecord};
 use inchworm::sim::{Roof, RoofLoss};
 use inchworm::summary::CycleSummary;
 use inchworm::{Error, Result};
@@ -17,7 +17,8 @@ use serde::Serialize;
 struct Arched {
     peak: f64,
     points: Vec<(f64, f64)>,
-    shape: Shape,
+    /// The small-slope shape, for the contact markers (none on an exact profile).
+    shape: Option<Shape>,
     back_x: f64,
 }
 use std::path::PathBuf;
@@ -44,6 +45,11 @@ pub struct CrawlArgs {
     /// Sub-steps per phase.
     #[arg(long, default_value_t = 8)]
     substeps: usize,
+    /// The shape model: `small_slope` (fast; off by millimetres on steep arches), `exact`
+    /// (the geometrically exact elastica everywhere) or `auto` (exact where the slope
+    /// reaches the threshold of README "Fidelity at large slopes").
+    #[arg(long, default_value = "small_slope", value_name = "small_slope|exact|auto")]
+    fidelity: String,
     /// World x of the back end at the start (cm).
     #[arg(long, default_value_t = 0.0, value_name = "CM", allow_hyphen_values = true)]
     start_x_cm: f64,
@@ -60,8 +66,13 @@ struct CrawlJson {
     gait: String,
     states_v: Vec<Vec<f64>>,
     substeps: usize,
+    fidelity: &'static str,
     roof: Option<String>,
     displacement_per_cycle_cm: Vec<f64>,
+    /// The largest slope of each cycle's shapes (rad).
+    max_slope_per_cycle_rad: Vec<f64>,
+    /// Cycles whose steepest shape came from the exact model.
+    exact_cycles: usize,
     total_displacement_cm: f64,
     back_x_cm: f64,
     front_x_cm: f64,
@@ -88,8 +99,9 @@ pub fn run(a: CrawlArgs) -> Result<()> {
         None => None,
     };
     let loss = RoofLoss::new(a.margin_mm * 1e-3, RoofLoss::default().collision_constant)?;
+    let fidelity = Fidelity::parse(&a.fidelity).map_err(|e| Error::invalid("--fidelity", e.to_string()))?;
     let options =
-        CrawlOptions { substeps: a.substeps, tie: CrawlOptions::default().tie, solver: crate::solver_options() };
+        CrawlOptions { substeps: a.substeps, solver: crate::solver_options(), fidelity, ..Default::default() };
     let mut crawler = Crawler::new(robot.clone(), options, a.start_x_cm / 100.0)?;
     if let Some(v) = &a.voltages {
         warn_limits(&robot, &v.0);
@@ -106,8 +118,11 @@ pub fn run(a: CrawlArgs) -> Result<()> {
         gait: gait.name.clone(),
         states_v: gait.states.clone(),
         substeps: a.substeps,
+        fidelity: fidelity.name(),
         roof: roof.as_ref().map(|r| r.name().to_string()),
         displacement_per_cycle_cm: details.iter().map(|d| d.displacement_cm).collect(),
+        max_slope_per_cycle_rad: rollout.slopes.iter().map(|s| s.0).collect(),
+        exact_cycles: rollout.slopes.iter().filter(|s| s.1 == Fidelity::Exact).count(),
         total_displacement_cm: total,
         back_x_cm: crawler.back_x() * 100.0,
         front_x_cm: crawler.front_x() * 100.0,
@@ -158,25 +173,33 @@ struct Rollout {
     profiles: Vec<(usize, Arched)>,
     /// The summary of every cycle.
     details: Vec<CycleSummary>,
+    /// The largest slope of every cycle and the model that produced it.
+    slopes: Vec<(f64, Fidelity)>,
 }
 
 /// Runs the `--cycles` cycles of `gait` (under `roof`), recording every sub-step.
 fn roll(a: &CrawlArgs, crawler: &mut Crawler, gait: &Gait, roof: Option<(&Roof, &RoofLoss)>) -> Result<Rollout> {
     let picked: Vec<usize> = if a.svg_cycles.is_empty() { vec![1, a.cycles] } else { a.svg_cycles.clone() };
-    let mut out =
-        Rollout { csv: csv_header(crawler.robot().actuator_count()), profiles: Vec::new(), details: Vec::new() };
+    let mut out = Rollout {
+        csv: csv_header(crawler.robot().actuator_count()),
+        profiles: Vec::new(),
+        details: Vec::new(),
+        slopes: Vec::new(),
+    };
     let bar = if a.cycles >= 20 { ProgressBar::new(a.cycles as u64) } else { ProgressBar::hidden() };
     bar.set_style(ProgressStyle::with_template("{bar:40} {pos}/{len} cycles {eta}").expect("valid template"));
     for cycle in 1..=a.cycles {
         let mut best: Option<Arched> = None;
         let want = picked.contains(&cycle);
-        let report = crawler.run_cycle(gait, roof, |rec, shape| {
+        let report = crawler.run_cycle_shapes(gait, roof, |rec, shape| {
             push_csv_row(&mut out.csv, cycle, rec);
             if want {
-                let peak = shape.peak().0;
+                let profile = shape.profile();
+                let peak = profile.peak().0;
                 if best.as_ref().is_none_or(|b| peak > b.peak) {
-                    let points = robot_scene::profile(shape, rec.back_x);
-                    best = Some(Arched { peak, points, shape: shape.clone(), back_x: rec.back_x });
+                    let points = profile.polyline(rec.back_x, PROFILE_POINTS);
+                    let small = shape.exact.is_none().then(|| shape.small.clone());
+                    best = Some(Arched { peak, points, shape: small, back_x: rec.back_x });
                 }
             }
         })?;
@@ -184,6 +207,7 @@ fn roll(a: &CrawlArgs, crawler: &mut Crawler, gait: &Gait, roof: Option<(&Roof, 
             out.profiles.push((cycle, arched));
         }
         out.details.push(CycleSummary::of(cycle, &report));
+        out.slopes.push((report.max_slope, report.fidelity));
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -247,7 +271,9 @@ impl Picture<'_> {
         for (cycle, p) in profiles {
             let label = format!("cycle {cycle} (peak {:.2} mm)", p.peak * 1000.0);
             scene = scene.with_styled_curve(Curve::new(label, p.points.clone()));
-            scene = robot_scene::with_contacts(scene, &p.shape, p.back_x);
+            if let Some(shape) = &p.shape {
+                scene = robot_scene::with_contacts(scene, shape, p.back_x);
+            }
         }
         render_svg(&scene, &SvgOptions::default())
     }
@@ -256,13 +282,14 @@ impl Picture<'_> {
 /// The text report: one line per cycle and the total.
 fn print_report(summary: &CrawlJson) {
     outln!(
-        "robot {} · gait {} · {} sub-steps per phase{}",
+        "robot {} · gait {} · {} sub-steps per phase · fidelity {}{}",
         summary.robot,
         summary.gait,
         summary.substeps,
+        summary.fidelity,
         summary.roof.as_ref().map(|r| format!(" · roof {r}")).unwrap_or_default()
     );
-    for d in &summary.cycle_details {
+    for (d, slope) in summary.cycle_details.iter().zip(&summary.max_slope_per_cycle_rad) {
         let anchors: Vec<String> = d.anchors.iter().map(|p| p.join("→")).collect();
         let clearance = match (d.min_clearance_cm, &summary.roof) {
             (Some(c), _) => format!(", min clearance {c:+.4} cm"),
@@ -270,7 +297,7 @@ fn print_report(summary: &CrawlJson) {
             (None, None) => String::new(),
         };
         outln!(
-            "cycle {:3}: {:+.4} cm{}{}{}  anchors {}",
+            "cycle {:3}: {:+.4} cm, max slope {slope:.3} rad{}{}{}  anchors {}",
             d.cycle,
             d.displacement_cm,
             clearance,
