@@ -198,3 +198,34 @@ fn the_fidelity_option_is_checked() {
         .to_string();
     assert!(e.contains("fidelity"), "{e}");
 }
+
+/// `inchworm crawl --fidelity`: the exact crawl of the large arch reports its slope and how
+/// many cycles were exact; a bad value is named.
+#[test]
+fn the_cli_crawls_at_the_chosen_fidelity() {
+    let crawl = |fidelity: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_inchworm"))
+            .args([
+                "crawl",
+                "--voltages",
+                "-950,-1500,-1430,-1290,-1380",
+                "--cycles",
+                "1",
+                "--json",
+                "--fidelity",
+                fidelity,
+            ])
+            .output()
+            .unwrap()
+    };
+    let out = crawl("exact");
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["fidelity"], "exact");
+    assert_eq!(json["exact_cycles"], 1);
+    assert!(json["max_slope_per_cycle_rad"][0].as_f64().unwrap() > 0.7);
+    let out = crawl("precise");
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--fidelity") && err.contains("precise"), "{err}");
+}

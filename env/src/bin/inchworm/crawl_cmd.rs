@@ -99,7 +99,8 @@ pub fn run(a: CrawlArgs) -> Result<()> {
         None => None,
     };
     let loss = RoofLoss::new(a.margin_mm * 1e-3, RoofLoss::default().collision_constant)?;
-    let fidelity = Fidelity::parse(&a.fidelity).map_err(|e| Error::invalid("--fidelity", e.to_string()))?;
+    let fidelity = Fidelity::parse(&a.fidelity)
+        .map_err(|_| Error::invalid("--fidelity", format!("'{}' is not small_slope, exact or auto", a.fidelity)))?;
     let options =
         CrawlOptions { substeps: a.substeps, solver: crate::solver_options(), fidelity, ..Default::default() };
     let mut crawler = Crawler::new(robot.clone(), options, a.start_x_cm / 100.0)?;
