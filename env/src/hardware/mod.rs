@@ -62,4 +62,5 @@ pub(crate) fn merge_reports(a: &mut crate::sim::PhaseReport, b: &crate::sim::Pha
         (x, y) => x.or(y),
     };
     a.collided |= b.collided;
+    a.note_slope(b.max_slope, b.fidelity);
 }

@@ -501,7 +501,9 @@ impl Plant for PipeRobot {
                         ambiguity: r.ambiguity,
                         worst_delta: r.worst_delta,
                         collided: r.collided,
-                    })
+                        // A rig's camera measures the profile, not a model's slope.
+                        ..PhaseReport::default()
+                    });
                 }
                 PipeReply::Failed(e) => return Err(e.into_error()),
                 other => return Err(self.unexpected("a ramp", &other)),

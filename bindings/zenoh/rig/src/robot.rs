@@ -280,6 +280,8 @@ impl ZenohRobot {
                         ambiguity: d.ambiguity,
                         worst_delta: d.worst_delta,
                         collided: d.collided,
+                        // A rig's camera measures the profile, not a model's slope.
+                        ..PhaseReport::default()
                     });
                 }
                 RigMessage::Fault(e) => return Err(rig_error(&self.id, "fault", &e)),
