@@ -293,7 +293,7 @@ class RemoteGroup:
     def receive_step(self, pending: tuple) -> tuple:
         """``(obs, rewards, terminated, truncated, final_mask, final_obs)`` of a step."""
         r = self.client.receive(pending)
-        self._outcomes = {k: r[k].copy() for k in _wire.OUTCOME_KEYS} if "success" in r else None
+        self._outcomes = _wire.outcomes_of(r) if "success" in r else None
         fm = r.get("final_mask")
         return (r["obs"].copy(), r["rewards"].copy(), r["terminated"].copy(), r["truncated"].copy(), None if fm is None else fm.copy(), None if fm is None else r["final_obs"].copy())
 
@@ -304,10 +304,10 @@ class RemoteGroup:
 
     def last_outcomes(self) -> dict:
         """What the last step reported per environment (``success``, ``collided``, ``sim_unstable``,
-        ``displacement_cm``, ``clearance_cm``, ``shape_error_cm2``)."""
+        ``displacement_cm``, ``clearance_cm``, ``shape_error_cm2``, ``max_slope_rad``, ``fidelity``)."""
         if self._outcomes is None:
             r = self.client.receive(self._send("outcomes"))
-            self._outcomes = {k: r[k].copy() for k in _wire.OUTCOME_KEYS}
+            self._outcomes = _wire.outcomes_of(r)
         return self._outcomes
 
     def get_state(self, index: int) -> bytes:
@@ -430,7 +430,9 @@ class FanOut:
     def last_outcomes(self) -> dict:
         """The outcomes of every group, concatenated."""
         per = [g.last_outcomes() for g in self.groups]
-        return {k: np.concatenate([p[k] for p in per]) for k in _wire.OUTCOME_KEYS}
+        out: dict = {k: np.concatenate([p[k] for p in per]) for k in _wire.OUTCOME_KEYS}
+        out["fidelity"] = [f for p in per for f in p["fidelity"]]
+        return out
 
     def get_state(self, index: int) -> bytes:
         """A snapshot of environment ``index``."""

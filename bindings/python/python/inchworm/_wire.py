@@ -29,12 +29,20 @@ ROLES = {
     "meta": 1, "actions": 2, "obs": 3, "rewards": 4, "terminated": 5, "truncated": 6, "final_mask": 7,
     "final_obs": 8, "seeds": 9, "seed_mask": 10, "reset_mask": 11, "index": 12, "state": 13, "frames": 14,
     "frame_size": 15, "success": 16, "collided": 17, "sim_unstable": 18, "displacement_cm": 19,
-    "clearance_cm": 20, "shape_error_cm2": 21,
+    "clearance_cm": 20, "shape_error_cm2": 21, "max_slope_rad": 22, "exact_model": 23,
 }  # fmt: skip
 ROLE_NAMES = {v: k for k, v in ROLES.items()}
 
 #: The outcome roles: the info keys of the single environment.
-OUTCOME_KEYS = ("success", "collided", "sim_unstable", "displacement_cm", "clearance_cm", "shape_error_cm2")
+OUTCOME_KEYS = ("success", "collided", "sim_unstable", "displacement_cm", "clearance_cm", "shape_error_cm2", "max_slope_rad")
+
+
+def outcomes_of(arrays: dict) -> dict:
+    """The outcome arrays of a reply as the native vector env reports them (``fidelity``: the
+    model of each step's steepest shape, by name)."""
+    out = {k: arrays[k].copy() for k in OUTCOME_KEYS}
+    out["fidelity"] = ["exact" if e else "small_slope" for e in arrays["exact_model"]]
+    return out
 
 U8, BOOL, U32, U64, F32, F64, JSON = 1, 2, 3, 4, 5, 6, 7
 _NUMPY = {U8: np.dtype(np.uint8), BOOL: np.dtype(np.bool_), U32: np.dtype("<u4"), U64: np.dtype("<u8"), F32: np.dtype("<f4"), F64: np.dtype("<f8"), JSON: np.dtype(np.uint8)}

@@ -313,6 +313,8 @@ impl Group {
             displacement_cm: o.iter().map(|x| 100.0 * x.displacement).collect(),
             clearance_cm: o.iter().map(|x| -100.0 * x.delta_max).collect(),
             shape_error_cm2: o.iter().map(|x| 1e4 * x.shape_error).collect(),
+            max_slope_rad: o.iter().map(|x| x.max_slope).collect(),
+            exact_model: o.iter().map(|x| x.fidelity == inchworm::sim::Fidelity::Exact).collect(),
         }
     }
 

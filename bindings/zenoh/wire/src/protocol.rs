@@ -120,10 +120,14 @@ pub enum Role {
     DisplacementCm = 19,
     ClearanceCm = 20,
     ShapeErrorCm2 = 21,
+    /// Outcome: the step's largest slope (rad; NaN after a solver failure).
+    MaxSlopeRad = 22,
+    /// Outcome: the step's steepest shape came from the exact elastica.
+    ExactModel = 23,
 }
 
 impl Role {
-    const ALL: [Role; 21] = [
+    const ALL: [Role; 23] = [
         Role::Meta,
         Role::Actions,
         Role::Obs,
@@ -145,6 +149,8 @@ impl Role {
         Role::DisplacementCm,
         Role::ClearanceCm,
         Role::ShapeErrorCm2,
+        Role::MaxSlopeRad,
+        Role::ExactModel,
     ];
 
     /// The role of its wire code.
@@ -176,6 +182,8 @@ impl Role {
             Role::DisplacementCm => "displacement_cm",
             Role::ClearanceCm => "clearance_cm",
             Role::ShapeErrorCm2 => "shape_error_cm2",
+            Role::MaxSlopeRad => "max_slope_rad",
+            Role::ExactModel => "exact_model",
         }
     }
 }

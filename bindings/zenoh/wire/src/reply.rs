@@ -22,6 +22,10 @@ pub struct Outcomes {
     pub clearance_cm: Vec<f64>,
     /// Shape error (cm²; NaN except for TargetShape).
     pub shape_error_cm2: Vec<f64>,
+    /// The step's largest slope (rad; NaN after a solver failure).
+    pub max_slope_rad: Vec<f64>,
+    /// The step's steepest shape came from the exact elastica (else the small-slope model).
+    pub exact_model: Vec<bool>,
 }
 
 /// A batched step's results.
@@ -136,6 +140,8 @@ fn encode_outcomes(b: &mut FrameBuilder, o: &Outcomes) {
     b.f64s(Role::DisplacementCm as u8, &n, &o.displacement_cm);
     b.f64s(Role::ClearanceCm as u8, &n, &o.clearance_cm);
     b.f64s(Role::ShapeErrorCm2 as u8, &n, &o.shape_error_cm2);
+    b.f64s(Role::MaxSlopeRad as u8, &n, &o.max_slope_rad);
+    b.bools(Role::ExactModel as u8, &n, &o.exact_model);
 }
 
 /// Encodes an error reply to the request with header `request`.
@@ -246,5 +252,7 @@ fn decode_outcomes(f: &mut Fields<'_>, n: u32) -> WireResult<Option<Outcomes>> {
         displacement_cm: vec_of(f, Role::DisplacementCm, Dtype::F64, n, fields::f64s)?,
         clearance_cm: vec_of(f, Role::ClearanceCm, Dtype::F64, n, fields::f64s)?,
         shape_error_cm2: vec_of(f, Role::ShapeErrorCm2, Dtype::F64, n, fields::f64s)?,
+        max_slope_rad: vec_of(f, Role::MaxSlopeRad, Dtype::F64, n, fields::f64s)?,
+        exact_model: vec_of(f, Role::ExactModel, Dtype::Bool, n, fields::bools)?,
     }))
 }

@@ -76,6 +76,8 @@ fn outcomes(rng: &mut Rng, n: usize) -> Outcomes {
         displacement_cm: floats(rng),
         clearance_cm: floats(rng),
         shape_error_cm2: floats(rng),
+        max_slope_rad: floats(rng),
+        exact_model: bools(rng),
     }
 }
 
