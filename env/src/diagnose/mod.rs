@@ -14,6 +14,7 @@
 pub(crate) mod dataset;
 pub(crate) mod fit;
 pub(crate) mod html;
+pub(crate) mod linear;
 pub(crate) mod lms;
 pub(crate) mod noise;
 pub(crate) mod plots;
