@@ -254,8 +254,10 @@ impl NativeRoofController {
     /// `lookahead` (0.5), `action_mode` ("voltage") and `substeps` (8), which must match the
     /// environment's; the planner's `tolerance_mm` (0.05), `max_evaluations` (12), the arch
     /// family's `outer_v` (300) and `middle_v` ([300, −1500, 300]), `model_effects` (effect
-    /// specs the planner's model includes, default none); for BO `evaluations` (12 simulated
-    /// cycles per decision), `initial` (4), `candidates` (500), `seed` (0).
+    /// specs the planner's model includes, default none), `horizon_cycles` (1: one cycle
+    /// ahead; more: the receding-horizon planner) and `horizon_branches` (4); for BO
+    /// `evaluations` (12 simulated cycles per decision), `initial` (4), `candidates` (500),
+    /// `seed` (0).
     #[new]
     fn new(method: &str, options_json: &str) -> PyResult<Self> {
         let mut o = Options::parse(options_json)?;
@@ -278,6 +280,8 @@ impl NativeRoofController {
             family: ArchFamily { outer_v: o.number("outer_v", family.outer_v)?, middle_v },
             tolerance: 1e-3 * o.number("tolerance_mm", 1e3 * defaults.tolerance)?,
             max_evaluations: o.count("max_evaluations", defaults.max_evaluations)?,
+            horizon_cycles: o.count("horizon_cycles", defaults.horizon_cycles)?,
+            horizon_branches: o.count("horizon_branches", defaults.horizon_branches)?,
             method,
             ..defaults
         };

@@ -34,6 +34,7 @@ pub use bounds::Bounds;
 pub use episode::{run_episode, EpisodeReport, Policy, Shielded};
 pub use gauss_newton::{minimize as gauss_newton, GaussNewtonOptions, GaussNewtonOutcome, LeastSquares};
 pub use roof::{roof_shifted, ArchFamily, CyclePrediction, Plan, PlannerMethod, RoofPlanner, RoofPlannerOptions};
+pub use roof::{MAX_HORIZON_BRANCHES, MAX_HORIZON_CYCLES};
 pub use roof_policy::{RoofObservation, RoofPolicy};
 pub use shape_model::ShapeModel;
 pub use shape_on_plant::{command_target_shape, heights_at_x, ShapeCommand};

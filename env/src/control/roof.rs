@@ -25,6 +25,10 @@
 //!
 //! Either way the plan is an arch whose simulated cycle stays clear of the safety line (or,
 //! if even lying flat collides, θ = −1 flagged unsafe).
+//!
+//! With [`RoofPlannerOptions::horizon_cycles`] above 1 the plan looks further ahead: the
+//! receding-horizon planner (`roof/horizon.rs`) branches the simulator over the next cycles and
+//! may choose a lower arch now when that crawls further over the horizon.
 
 use super::bayes::{self, BayesOptions};
 use super::bounds::Bounds;
@@ -36,6 +40,8 @@ use crate::robot::Robot;
 use crate::sim::crawl::{CrawlOptions, Crawler};
 use crate::sim::gait::Gait;
 use crate::sim::roof::{Roof, RoofLoss};
+
+mod horizon;
 
 /// A planned arch within this distance (m) below the safety line counts as touching it from
 /// below; a numerical guard against round-off between the planner's and a plant's solves.
@@ -132,17 +138,30 @@ pub struct RoofPlannerOptions {
     pub margin: f64,
     /// How close below the safety line a plan must come where the roof binds (m).
     pub tolerance: f64,
-    /// Simulated cycles per decision at most (the gradient planner).
+    /// Simulated cycles per one-cycle decision at most (the gradient planner).
     pub max_evaluations: usize,
     /// Sub-steps per gait phase of the planner's simulator (match the plant's).
     pub substeps: usize,
     /// The planner.
     pub method: PlannerMethod,
+    /// Cycles the plan looks ahead: 1 plans the next cycle alone; more makes the
+    /// receding-horizon planner compare first arches by how far the robot
+    /// crawls over this many cycles (at most [`MAX_HORIZON_CYCLES`]).
+    pub horizon_cycles: usize,
+    /// First-cycle arches the receding-horizon planner branches over (the one-step choice
+    /// and lower ones; at least 2, at most [`MAX_HORIZON_BRANCHES`]).
+    pub horizon_branches: usize,
 }
+
+/// The longest horizon of the receding-horizon planner (cycles).
+pub const MAX_HORIZON_CYCLES: usize = 8;
+/// The most first-cycle arches the receding-horizon planner branches over.
+pub const MAX_HORIZON_BRANCHES: usize = 16;
 
 impl Default for RoofPlannerOptions {
     /// The paper's family and 1 mm margin, a tolerance of 0.05 mm, 12 cycles per decision,
-    /// 8 sub-steps (the environments' default), the gradient planner.
+    /// 8 sub-steps (the environments' default), the gradient planner, one cycle ahead (4
+    /// branches when a longer horizon is asked for).
     fn default() -> Self {
         RoofPlannerOptions {
             family: ArchFamily::default(),
@@ -151,6 +170,8 @@ impl Default for RoofPlannerOptions {
             max_evaluations: 12,
             substeps: 8,
             method: PlannerMethod::Gradient,
+            horizon_cycles: 1,
+            horizon_branches: 4,
         }
     }
 }
@@ -170,6 +191,9 @@ pub struct Plan {
     pub safe: bool,
     /// Cycles simulated for this decision.
     pub evaluations: usize,
+    /// Predicted displacement over the planner's horizon (m; the cycle's own displacement
+    /// when it plans one cycle ahead).
+    pub horizon_displacement: f64,
 }
 
 /// What the planner's model predicts for one cycle of a given arch ([`RoofPlanner::predict`]).
@@ -267,6 +291,7 @@ impl RoofPlanner {
         if let PlannerMethod::Bayes(b) = &options.method {
             b.validate()?;
         }
+        horizon::validate(&options)?;
         let crawl = CrawlOptions { substeps: options.substeps, ..CrawlOptions::default() };
         Ok(RoofPlanner {
             crawler: Crawler::new(robot.clone(), crawl, 0.0)?,
@@ -307,9 +332,12 @@ impl RoofPlanner {
     /// `roof` (the roof as seen from the robot).
     pub fn plan(&mut self, roof: &Roof) -> Result<Plan> {
         let before = self.evaluations;
-        let chosen = match self.options.method.clone() {
-            PlannerMethod::Gradient => self.plan_by_newton(roof)?,
-            PlannerMethod::Bayes(options) => self.plan_by_bayes(roof, &options)?,
+        let (chosen, horizon_displacement) = if self.options.horizon_cycles > 1 {
+            self.plan_over_horizon(roof)?
+        } else {
+            let c = self.plan_one_cycle(roof)?;
+            let d = c.displacement;
+            (c, d)
         };
         self.theta = chosen.theta;
         Ok(Plan {
@@ -319,7 +347,16 @@ impl RoofPlanner {
             displacement: chosen.displacement,
             safe: chosen.delta <= 0.0,
             evaluations: self.evaluations - before,
+            horizon_displacement,
         })
+    }
+
+    /// The arch of the next cycle by the configured method, looking one cycle ahead.
+    fn plan_one_cycle(&mut self, roof: &Roof) -> Result<Candidate> {
+        match self.options.method.clone() {
+            PlannerMethod::Gradient => self.plan_by_newton(roof),
+            PlannerMethod::Bayes(options) => self.plan_by_bayes(roof, &options),
+        }
     }
 
     /// Newton on `Δy_max(θ) = −tol/2` inside a bracket `[safe, colliding]`.

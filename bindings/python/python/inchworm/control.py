@@ -110,8 +110,11 @@ class RoofController:
     Options: ``method`` ("gradient" or "bo"), the environment's ``robot``, ``roof_samples``
     (24), ``lookahead`` (0.5), ``action_mode`` ("voltage"), ``substeps`` (8); the planner's
     ``tolerance_mm`` (0.05), ``max_evaluations`` (12), ``outer_v`` (300), ``middle_v``
-    ((300, −1500, 300)), ``model_effects`` (effect specs the planner's model includes); for
-    BO ``evaluations`` (12), ``initial``, ``candidates``, ``seed``.
+    ((300, −1500, 300)), ``model_effects`` (effect specs the planner's model includes),
+    ``horizon_cycles`` (1: plan the next cycle; 2–8: the receding-horizon planner, which
+    branches the simulator over that many cycles and may take a lower arch now to crawl
+    further over them) and ``horizon_branches`` (4 first arches compared); for BO
+    ``evaluations`` (12), ``initial``, ``candidates``, ``seed``.
     """
 
     def __init__(self, method: str = "gradient", **options: Any) -> None:
