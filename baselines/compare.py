@@ -1,14 +1,15 @@
 """Learned against model-based control on RoofCrawl: one command, one table, two pictures.
 
     python baselines/compare.py --quick                 # a few minutes on 2 cores
-    python baselines/compare.py --train --out runs/compare   # PPO trained over 3 seeds, with and without DR
+    python baselines/compare.py --train --out runs/compare   # PPO and SAC over 3 seeds, with and without DR
     python baselines/compare.py --runs runs/ppo_a runs/ppo_b  # learned policies of train_sb3.py
 
 Policies: random; the scripted gaits of ``scripted.py``; the model-based roof controller of
-``inchworm.control`` (gradient planner, and Bayesian optimisation in the full run), also with the
-twin's effect added to its model (what a diagnosis that found the effect buys back); learned PPO
-policies (``--runs`` directories of ``train_sb3.py``, or ``--train``), with and without the
-model-based safety shield; the roof-blind maximum gait behind the shield.
+``inchworm.control`` (gradient planner one cycle and three cycles ahead, and Bayesian
+optimisation in the full run), also with the twin's effect added to its model (what a diagnosis
+that found the effect buys back); learned policies (``--runs`` directories of ``train_sb3.py``,
+or ``--train``: PPO and SAC over 3 seeds, with and without domain randomisation), with and
+without the model-based safety shield; the roof-blind maximum gait behind the shield.
 
 Courses: the paper's step roof, the slanted and sinusoidal scenario roofs, held-out procedural
 courses, and a **twin**: procedural courses on a robot whose middle actuators bend
@@ -197,6 +198,7 @@ def entries(quick: bool, learned: dict[str, list[tuple[Any, str]]]) -> list[Entr
         Entry("max gait (roof-blind)", lambda s: [MaxGait()]),
         Entry("roof_profile (scripted)", lambda s: [scripted_policies(layout(s), seed=s.seed)["roof_profile"]]),
         Entry("model-based, gradient", lambda s: [planner(s)]),
+        Entry("model-based, 3 cycles ahead", lambda s: [planner(s, horizon_cycles=3)]),
         # Only where there is something to diagnose (elsewhere it is the row above).
         Entry("model-based + diagnosed effect", lambda s: [planner(s, model_effects=s.hidden)] if s.hidden else []),
         Entry("max gait + shield", lambda s: [SafetyShield(MaxGait(), substeps=s.options["substeps"])]),
@@ -230,17 +232,20 @@ def load_run(path: str) -> tuple[Any, str]:
 
 
 def train_runs(out: str, quick: bool, substeps: int) -> dict[str, list[str]]:
-    """Trains PPO (gait-fraction actions) with ``train_sb3.py``: quick, one seed of 20k steps
-    without randomisation; else 3 seeds of 100k steps, with and without domain randomisation."""
+    """Trains the learned policies (gait-fraction actions) with ``train_sb3.py``: quick, PPO, one
+    seed of 20k steps without randomisation; else PPO and SAC, 3 seeds of 100k steps each, with
+    and without domain randomisation."""
     steps, seeds = (20_000, [0]) if quick else (100_000, [0, 1, 2])
-    variants = {"ppo": []} if quick else {"ppo": [], "ppo + DR": ["--effects", DR_EFFECT]}
+    dr = ["--effects", DR_EFFECT]
+    variants = {"ppo": []} if quick else {"ppo": [], "ppo + DR": dr, "sac": [], "sac + DR": dr}
     runs: dict[str, list[str]] = {}
     for name, extra in variants.items():
+        algo = name.split(" ")[0]
         for seed in seeds:
             tag = name.replace(" + ", "_")
             path = os.path.join(out, "train", f"{tag}_{steps}_s{seed}")
             if not os.path.exists(os.path.join(path, "evaluation.json")):
-                cmd = [sys.executable, os.path.join(HERE, "train_sb3.py"), "--algo", "ppo", "--action-mode", "gait_fraction",
+                cmd = [sys.executable, os.path.join(HERE, "train_sb3.py"), "--algo", algo, "--action-mode", "gait_fraction",
                        "--timesteps", str(steps), "--seed", str(seed), "--substeps", str(substeps), "--eval-episodes", "3",
                        "--out", path, *extra]
                 print("$", " ".join(cmd), flush=True)
@@ -314,7 +319,7 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="3 procedural episodes, 400-cycle episodes, no BO row")
     p.add_argument("--runs", nargs="*", default=[], help="train_sb3.py output directories (learned policies; one row per directory)")
-    p.add_argument("--train", action="store_true", help="train PPO with train_sb3.py first (quick: 1 seed x 20k; else 3 seeds x 100k, with and without DR)")
+    p.add_argument("--train", action="store_true", help="train with train_sb3.py first (quick: PPO, 1 seed x 20k; else PPO and SAC, 3 seeds x 100k, with and without DR)")
     p.add_argument("--substeps", type=int, default=4, help="sub-steps per gait phase of the environments and planners (default 4)")
     p.add_argument("--max-cycles", type=int, default=None, help="cycles per episode at most (default 400 quick, 1500 full)")
     p.add_argument("--figure-cycles", type=int, default=6000, help="cycles at most of the step-roof figure's episode (default 6000: to the finish)")
