@@ -159,6 +159,17 @@ fn secure_client(endpoint: &str, ca: Option<&Path>, user: Option<(&str, &str)>) 
     ClientOptions { network, timeout: Duration::from_secs(3), connect_timeout: Duration::from_secs(4) }
 }
 
+/// An admitted client's options: like [`secure_client`]'s, but it waits up to 30 s for the
+/// server, since a TLS handshake in the unoptimised test build (zenoh-ci profile) on a loaded
+/// machine can take longer than the 4 s a refused client is given.
+fn admitted_client(endpoint: &str, ca: &Path, user: (&str, &str)) -> ClientOptions {
+    ClientOptions {
+        timeout: Duration::from_secs(10),
+        connect_timeout: Duration::from_secs(30),
+        ..secure_client(endpoint, Some(ca), Some(user))
+    }
+}
+
 #[test]
 fn tls_credentials_and_access_control_admit_only_who_they_should() {
     secured_server_admits_only_who_it_should(false);
@@ -178,7 +189,10 @@ fn refused_clients_do_not_disturb_an_admitted_ones_group() {
 /// refuses a client without credentials, with a wrong password, without the CA or over plain
 /// TCP; with `check_group_survives`, the trainer's group must still step afterwards.
 fn secured_server_admits_only_who_it_should(check_group_survives: bool) {
-    let dir = std::env::temp_dir().join(format!("inchworm-tls-{}", std::process::id()));
+    // One directory per test: the tests of this file run in parallel in one process, and a
+    // certificate rewritten by the other test under a running server fails its handshakes.
+    let case = if check_group_survives { "survives" } else { "admits" };
+    let dir = std::env::temp_dir().join(format!("inchworm-tls-{}-{case}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     certificates(&dir);
     let port = free_port();
@@ -195,13 +209,13 @@ fn secured_server_admits_only_who_it_should(check_group_survives: bool) {
     );
     let ca = dir.join("ca.pem");
     // The trainer: TLS with the CA, right credentials: everything works.
-    let trainer = Client::connect(&secure_client(&endpoint, Some(&ca), Some(("trainer", "s3cret")))).unwrap();
+    let trainer = Client::connect(&admitted_client(&endpoint, &ca, ("trainer", "s3cret"))).unwrap();
     assert_eq!(trainer.only_server().unwrap(), "secure");
     let g = trainer.make("secure", &make_request("TargetShape", 2, "NextStep", Some(1))).unwrap();
     g.reset(None, None).unwrap();
     g.step(&[0.1; 10], false).unwrap();
     // The viewer: may read the spec, may not make groups.
-    let viewer = Client::connect(&secure_client(&endpoint, Some(&ca), Some(("viewer", "look")))).unwrap();
+    let viewer = Client::connect(&admitted_client(&endpoint, &ca, ("viewer", "look"))).unwrap();
     assert_eq!(viewer.spec("secure").unwrap().server_id, "secure");
     let e =
         viewer.make("secure", &make_request("TargetShape", 1, "NextStep", None)).err().expect("the viewer is refused");
