@@ -104,6 +104,18 @@ def test_roof_controller_drives_roofcrawl_without_collisions():
     assert plan["clearance_m"] is not None and 0.0 < plan["clearance_m"] < 2e-3
 
 
+def test_the_receding_horizon_controller_is_safe_and_predicts_at_least_its_first_cycle():
+    env = gym.make("inchworm/RoofCrawl-v0", course="paper_step")
+    policy = RoofController(horizon_cycles=2)
+    obs, _ = env.reset(seed=0)
+    for _ in range(40):
+        action, _ = policy.predict(obs)
+        obs, _, terminated, _, info = env.step(action)
+        assert not info["collided"] and not terminated, info
+        plan = policy.last_plan()
+        assert plan["horizon_displacement_m"] > plan["displacement_m"] > 0.0
+
+
 def test_roof_controller_batches_and_resets_per_row():
     env = gym.make("inchworm/RoofCrawl-v0", course="paper_step")
     obs, _ = env.reset(seed=0)
@@ -129,6 +141,10 @@ def test_roof_controller_bad_observations_and_options():
         RoofController(action_mode="torque")
     with pytest.raises(ValueError, match="middle_v"):
         RoofController(middle_v=[1.0, 2.0])
+    with pytest.raises(ValueError, match="horizon_cycles"):
+        RoofController(horizon_cycles=0)
+    with pytest.raises(ValueError, match="horizon_branches"):
+        RoofController(horizon_cycles=2, horizon_branches=1)
     # A matching layout for a non-default environment works.
     env = gym.make("inchworm/RoofCrawl-v0", course="paper_step", roof_samples=12, action_mode="gait_fraction")
     obs, _ = env.reset(seed=0)

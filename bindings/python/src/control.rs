@@ -96,8 +96,9 @@ impl Options {
     }
 }
 
-/// `(volts, theta, predicted clearance m, predicted displacement m, cycles)` of a plan.
-type PlanView = (Vec<f64>, f64, Option<f64>, f64, usize);
+/// `(volts, theta, predicted clearance m, predicted displacement m, cycles, predicted
+/// displacement over the horizon m)` of a plan.
+type PlanView = (Vec<f64>, f64, Option<f64>, f64, usize, f64);
 
 /// `(volts, mse m², evaluations, seconds)` of a solve.
 type SolveResult<'py> = (Bound<'py, PyArray1<f64>>, f64, usize, f64);
@@ -352,11 +353,12 @@ impl NativeRoofController {
     }
 
     /// The last plan of environment `index`: `(volts, theta, predicted clearance m or None,
-    /// predicted displacement m, simulated cycles)`, or `None` before the first action.
+    /// predicted displacement m, simulated cycles, predicted displacement over the planner's
+    /// horizon m)`, or `None` before the first action.
     fn last_plan(&self, index: usize) -> Option<PlanView> {
         let p = self.policies.get(index)?.last_plan()?;
         let clearance = p.delta_max.is_finite().then_some(-p.delta_max);
-        Some((p.volts.to_vec(), p.theta, clearance, p.displacement, p.evaluations))
+        Some((p.volts.to_vec(), p.theta, clearance, p.displacement, p.evaluations, p.horizon_displacement))
     }
 }
 

@@ -147,17 +147,20 @@ class RoofController:
 
     def last_plan(self, index: int = 0) -> Optional[dict[str, Any]]:
         """Environment ``index``'s last plan: ``volts``, ``theta``, predicted ``clearance_m``
-        (None without a roof over the body), ``displacement_m`` and simulated ``cycles``."""
+        (None without a roof over the body), ``displacement_m``, simulated ``cycles`` and
+        ``horizon_displacement_m`` (predicted over the planner's horizon; ``displacement_m``
+        one cycle ahead)."""
         plan = self._native.last_plan(index)
         if plan is None:
             return None
-        volts, theta, clearance, displacement, cycles = plan
+        volts, theta, clearance, displacement, cycles, horizon = plan
         return {
             "volts": np.asarray(volts),
             "theta": theta,
             "clearance_m": clearance,
             "displacement_m": displacement,
             "cycles": cycles,
+            "horizon_displacement_m": horizon,
         }
 
 
