@@ -42,7 +42,10 @@ pub use pipe_robot::{
     PipeRobot, PipeRoof, PipeState, PipeTimeouts, PIPE_VERSION,
 };
 pub use replay::{replay, replay_until, ReplaySummary, StepSummary};
-pub use session::{roof_crawl_on_robot, roof_crawl_on_twin, twin_for_env, TwinConfig, TwinStack};
+pub use session::{
+    open_robot, roof_crawl_on_robot, roof_crawl_on_twin, twin_for_env, SessionSafety, SessionStack, TwinConfig,
+    TwinStack,
+};
 pub use shield::{ModelShield, ShieldVerdict, CHECKPOINTS as SHIELD_CHECKPOINTS};
 pub use twin::{SimulatedRobot, TwinOptions};
 

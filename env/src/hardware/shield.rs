@@ -7,9 +7,12 @@
 //! placed twice — back end where the robot's back end is, and front end where its front end
 //! is — because a ramp moves whichever end slips; the worse of the two counts. The voltages
 //! are checked at [`CHECKPOINTS`] points along the ramp, its end included, so an arch that
-//! rises above the line mid-ramp is caught too.
+//! rises above the line mid-ramp is caught too. The model is the controller's: the robot
+//! plus the effects it includes ([`ModelShield::with_effects`], what `inchworm replay
+//! --model-effect` adds to the planner's model too).
 
-use crate::beam::{ShapeSolver, SolverOptions};
+use crate::beam::{ShapeProblem, ShapeSolver, SolverOptions};
+use crate::effects::EffectStack;
 use crate::error::Result;
 use crate::robot::Robot;
 use crate::sim::roof::{Roof, RoofLoss};
@@ -41,7 +44,11 @@ pub struct ShieldVerdict {
 /// [module documentation](self)).
 pub struct ModelShield {
     robot: Robot,
+    /// The effects the model includes (the controller's `--model-effect`s).
+    effects: EffectStack,
     solver: ShapeSolver,
+    /// The shape problem of the checked voltages (rebuilt at every checkpoint).
+    problem: ShapeProblem,
     /// How far below the safety line a predicted shape must stay (m).
     allowance: f64,
     /// Commands checked so far.
@@ -50,16 +57,24 @@ pub struct ModelShield {
 
 impl std::fmt::Debug for ModelShield {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("ModelShield").field("robot", &self.robot.name).field("checks", &self.checks).finish()
+        let effects: Vec<&str> = self.effects.effects.iter().map(|e| e.name()).collect();
+        f.debug_struct("ModelShield")
+            .field("robot", &self.robot.name)
+            .field("effects", &effects)
+            .field("checks", &self.checks)
+            .finish()
     }
 }
 
 impl ModelShield {
     /// The shield with `robot` as its model and the [`DEFAULT_ALLOWANCE_M`].
     pub fn new(robot: Robot) -> Result<ModelShield> {
+        let problem = robot.problem(&vec![0.0; robot.actuator_count()])?;
         Ok(ModelShield {
             robot,
+            effects: EffectStack::default(),
             solver: ShapeSolver::new(SolverOptions::default())?,
+            problem,
             allowance: DEFAULT_ALLOWANCE_M,
             checks: 0,
         })
@@ -73,6 +88,16 @@ impl ModelShield {
             return Err(crate::error::Error::invalid("shield allowance", format!("{allowance} m must be ≥ 0")));
         }
         self.allowance = allowance;
+        Ok(self)
+    }
+
+    /// The same shield whose model includes `effects` (the controller's model: a shield
+    /// that knows an effect the diagnosis named predicts the shapes the robot makes).
+    pub fn with_effects(mut self, effects: EffectStack) -> Result<ModelShield> {
+        let zeros = vec![0.0; self.robot.actuator_count()];
+        self.problem = self.robot.problem(&zeros)?;
+        effects.build(&self.robot, &zeros, &mut self.problem)?;
+        self.effects = effects;
         Ok(self)
     }
 
@@ -94,7 +119,8 @@ impl ModelShield {
         let mut v = Vec::with_capacity(target.len());
         for k in 1..=CHECKPOINTS {
             crate::plant::ramp_voltages(start, target, k as f64 / CHECKPOINTS as f64, &mut v);
-            let shape = self.solver.solve(&self.robot.problem(&v)?)?;
+            self.effects.build(&self.robot, &v, &mut self.problem)?;
+            let shape = self.solver.solve(&self.problem)?;
             for back_x in [ends.0, ends.1 - shape.span()] {
                 let c = shape_clearance(&shape, back_x, self.robot.thickness(), roof.0, roof.1);
                 if c.delta_max > worst.0 {

@@ -203,6 +203,62 @@ pub trait Plant: Send {
     }
 }
 
+/// A boxed plant is a plant (a session whose robot is chosen at run time: the twin, a
+/// recorded session, a rig behind a helper).
+impl<P: Plant + ?Sized> Plant for Box<P> {
+    fn info(&self) -> PlantInfo {
+        (**self).info()
+    }
+
+    fn voltages(&self) -> &[f64] {
+        (**self).voltages()
+    }
+
+    fn back_x(&self) -> f64 {
+        (**self).back_x()
+    }
+
+    fn front_x(&self) -> f64 {
+        (**self).front_x()
+    }
+
+    fn profile(&self) -> &dyn Profile {
+        (**self).profile()
+    }
+
+    fn model_profile(&self, voltages: &[f64]) -> Option<Box<dyn Profile>> {
+        (**self).model_profile(voltages)
+    }
+
+    fn ramp(&mut self, ramp: Ramp<'_>, on_sample: &mut dyn FnMut(&Sample<'_>)) -> Result<PhaseReport> {
+        (**self).ramp(ramp, on_sample)
+    }
+
+    fn command(&mut self, voltages: &[f64]) -> Result<PhaseReport> {
+        (**self).command(voltages)
+    }
+
+    fn clock(&self) -> Option<Clock> {
+        (**self).clock()
+    }
+
+    fn reset(&mut self, back_x: f64) -> Result<()> {
+        (**self).reset(back_x)
+    }
+
+    fn set_effects(&mut self, effects: EffectStack) -> Result<()> {
+        (**self).set_effects(effects)
+    }
+
+    fn snapshot(&self) -> Result<PlantState> {
+        (**self).snapshot()
+    }
+
+    fn restore(&mut self, state: &PlantState) -> Result<()> {
+        (**self).restore(state)
+    }
+}
+
 /// The checks every plant applies to a command: one finite voltage per actuator, within the
 /// limits. Errors name the entry.
 pub fn check_command(info: &PlantInfo, voltages: &[f64]) -> Result<()> {

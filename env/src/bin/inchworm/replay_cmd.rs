@@ -6,11 +6,11 @@ use clap::Args;
 use inchworm::control::{Plan, Policy, RoofPlannerOptions, RoofPolicy};
 use inchworm::effects::{AppliedEffect, EffectStack};
 use inchworm::hardware::{
-    find_helper, replay_until, EStop, EStopRelay, FileRobot, InterlockSettings, Interlocked, Logged, ModelShield,
-    PipeRobot, PipeTimeouts, SessionLog, SimulatedRobot, StepSummary, TwinConfig,
+    open_robot, replay_until, roof_crawl_on_robot, EStop, EStopRelay, InterlockSettings, SessionSafety, SimulatedRobot,
+    StepSummary, TwinConfig,
 };
 use inchworm::plant::Plant;
-use inchworm::rl::{tallest_arch, ActionMode, EnvConfig, RoofCrawl, Task};
+use inchworm::rl::{ActionMode, EnvConfig, Task};
 use inchworm::Error;
 use std::path::PathBuf;
 
@@ -74,59 +74,37 @@ pub fn run(a: ReplayArgs) -> inchworm::Result<()> {
         return Err(Error::invalid("--controller", format!("'{}' is not one of: model", a.controller)));
     }
     let robot = robot_of(a.robot_file.as_deref())?;
-    match a.robot.as_str() {
-        "sim" => replay_on(twin(&a, &robot)?, &a, &robot, EStopRelay::default()),
-        other if other.starts_with("file:") => {
-            replay_on(FileRobot::open(std::path::Path::new(&other[5..]))?, &a, &robot, EStopRelay::default())
-        }
-        other if other.starts_with("zenoh:") => {
-            let rig = zenoh_rig(&other[6..])?;
-            let relay = rig.estop_relay();
-            replay_on(rig, &a, &robot, relay)
-        }
-        other => Err(Error::invalid("--robot", format!("'{other}' is not sim, file:LOG.mcap or zenoh:<id>"))),
-    }
+    let (plant, relay): (Box<dyn Plant>, EStopRelay) = match a.robot.as_str() {
+        "sim" => (Box::new(twin(&a, &robot)?), EStopRelay::default()),
+        other => open_robot(other, "--robot")?,
+    };
+    replay_on(plant, &a, &robot, relay)
 }
 
-/// The rig `ID[@ENDPOINT]` through the `inchworm-robot-zenoh` helper (the core links no
-/// transport).
-fn zenoh_rig(spec: &str) -> inchworm::Result<PipeRobot> {
-    let (id, endpoint) = spec.split_once('@').map_or((spec, None), |(i, e)| (i, Some(e)));
-    if id.is_empty() || endpoint == Some("") {
-        return Err(Error::invalid("--robot", format!("'zenoh:{spec}' must be zenoh:<id> or zenoh:<id>@<endpoint>")));
-    }
-    let helper = find_helper("inchworm-robot-zenoh")?;
-    let mut args = vec![id.to_string()];
-    if let Some(e) = endpoint {
-        args.extend(["--connect".to_string(), e.to_string()]);
-    }
-    PipeRobot::spawn(&helper, &args, PipeTimeouts::default())
-}
-
-/// The replay on `plant`, behind the interlocks and the log; `estop` gets the interlocks'
-/// e-stop (a rig's e-stop topic presses it).
-fn replay_on<P: Plant>(
-    plant: P,
+/// The replay on `plant`, behind the interlocks (their shield's model the controller's)
+/// and the log; `estop` gets the interlocks' e-stop (a rig's e-stop topic presses it).
+fn replay_on(
+    plant: Box<dyn Plant>,
     a: &ReplayArgs,
     robot: &inchworm::robot::Robot,
     estop: EStopRelay,
 ) -> inchworm::Result<()> {
-    let log = SessionLog::create(&a.log)?;
-    let logged = Logged::new(plant, log.clone())?;
-    let settings = InterlockSettings { slew_v_per_s: a.slew_limit, ..InterlockSettings::default() };
-    let safe =
-        Interlocked::new(logged, settings)?.with_observer(log.observer()).with_shield(ModelShield::new(robot.clone())?);
-    // The rig's e-stop topic (when the robot is a Zenoh rig) and the keyboard both press it.
-    estop.connect(safe.estop());
-    let estop = safe.estop();
-    watch_estop_keys(&estop)?;
+    let model_effects = EffectStack::new(
+        a.model_effects.iter().map(|s| AppliedEffect::parse(s)).collect::<inchworm::Result<Vec<_>>>()?,
+    );
     let config = EnvConfig::from_json(&serde_json::json!({ "course": a.course }).to_string())?;
-    let mut task = RoofCrawl::with_plant(&config, safe, tallest_arch(robot)?)?;
+    let safety = SessionSafety {
+        interlocks: InterlockSettings { slew_v_per_s: a.slew_limit, ..InterlockSettings::default() },
+        model_effects: model_effects.clone(),
+    };
+    let (mut task, log) = roof_crawl_on_robot(&config, robot, plant, (a.log.as_path(), safety))?;
+    // The rig's e-stop topic (when the robot is a Zenoh rig) and the keyboard both press it.
+    let estop_button = task.plant().estop();
+    estop.connect(estop_button.clone());
+    watch_estop_keys(&estop_button)?;
     let mut policy =
         RoofPolicy::new(robot, RoofPlannerOptions::default(), task.observation_layout(), ActionMode::Voltage)?;
-    let model_effects =
-        a.model_effects.iter().map(|s| AppliedEffect::parse(s)).collect::<inchworm::Result<Vec<_>>>()?;
-    policy.set_model_effects(EffectStack::new(model_effects))?;
+    policy.set_model_effects(model_effects)?;
     let mut policy = PlanRecorder { policy, plans: Vec::new() };
     let started = std::time::Instant::now();
     let quiet = a.quiet;
@@ -147,7 +125,7 @@ fn replay_on<P: Plant>(
             );
         }
     };
-    let stop = || estop.is_pressed();
+    let stop = || estop_button.is_pressed();
     let result = replay_until(&mut task, &mut policy, (a.cycles, a.seed), &stop, &mut print_step);
     let interlocks = task.plant();
     let closed = log.close();
