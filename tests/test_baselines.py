@@ -182,6 +182,19 @@ def test_train_sb3_end_to_end(tmp_path):
     model = PPO.load(out / "model.zip", device="cpu")
     stats = VecNormalize.load(str(out / "vecnormalize.pkl"), VecEnv("RoofCrawl", num_envs=1, substeps=2))
     assert model.observation_space.shape == (32,) and stats.obs_rms.count > 500
+    # Replayed on the noise-free twin with its statistics, the model acts as in the env.
+    from inchworm.hardware import SimulatedRobot, replay
+
+    result = replay(model, SimulatedRobot(), course="paper_step", steps=3, vec_normalize=stats, substeps=2,
+                    log=str(tmp_path / "replay.mcap"))
+    env = gym.make("inchworm/RoofCrawl-v0", course="paper_step", substeps=2).unwrapped
+    obs, _ = env.reset(seed=0)
+    assert len(result.actions) == 3
+    for k, action in enumerate(result.actions):
+        np.testing.assert_array_equal(result.observations[k], obs)
+        expected = model.predict(stats.normalize_obs(obs[None, :])[0], deterministic=True)[0]
+        np.testing.assert_array_equal(action, expected)
+        obs, *_ = env.step(action)
 
 
 def test_learning_curve_draws_the_learner_last_and_distinct(tmp_path):

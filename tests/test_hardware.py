@@ -67,8 +67,28 @@ def test_a_stuck_daq_raises_and_bad_settings_are_named(tmp_path):
         replay(obs_policy, SimulatedRobot(camera_noise_mm=-1.0), steps=1, log=str(tmp_path / "d.mcap"))
     with pytest.raises(ValueError, match="effect"):
         replay(obs_policy, SimulatedRobot(effects=["nonsense:x=1"]), steps=1, log=str(tmp_path / "e.mcap"))
-    with pytest.raises(TypeError):
-        replay(obs_policy, "sim")
+    with pytest.raises(TypeError, match="zenoh:<id>"):
+        replay(obs_policy, 42)
+    with pytest.raises(ValueError, match="'sim' is not file:LOG.mcap or zenoh:<id>"):
+        replay(obs_policy, "sim", steps=1, log=str(tmp_path / "f.mcap"))
+    with pytest.raises(ValueError, match="effect"):
+        replay(obs_policy, SimulatedRobot(), steps=1, log=str(tmp_path / "g.mcap"), model_effects=["nonsense:x=1"])
+
+
+def test_a_recorded_session_replays_as_a_robot(tmp_path):
+    def arch(obs):
+        return np.array([0.6, 0.5, 0.8, 0.5, 0.6], dtype=np.float32)
+
+    recorded = replay(arch, SimulatedRobot(camera_noise_mm=0.1, seed=2), steps=4, log=str(tmp_path / "s.mcap"))
+    again = replay(arch, f"file:{tmp_path / 's.mcap'}", steps=4, log=str(tmp_path / "again.mcap"))
+    assert len(again.observations) == len(recorded.observations) == 5
+    # The log keeps frames in mm as JSON: the same observations up to that round trip.
+    for a, b in zip(recorded.observations, again.observations):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-5)
+    assert again.distance_cm == pytest.approx(recorded.distance_cm, abs=1e-6)
+    # Another policy's first command is not the recorded one: the file robot names it.
+    with pytest.raises(RuntimeError, match="ramp 1"):
+        replay(lambda obs: -arch(obs), f"file:{tmp_path / 's.mcap'}", steps=1, log=str(tmp_path / "x.mcap"))
 
 
 def test_the_log_is_plain_mcap_with_json_commands(tmp_path):

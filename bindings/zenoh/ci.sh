@@ -3,7 +3,8 @@
 # million-payload mutation test, settings, client, server across process boundaries: protocol,
 # reaping, restart, shutdown, timeouts, TLS/credentials/access control; the robot rig:
 # inchworm-rig-sim, ZenohRobot, `inchworm replay --robot zenoh:<id>`) and the Python remote
-# client against a real server (bit-identical rollouts, SB3, scale-out when run as root).
+# client against a real server (bit-identical rollouts, SB3, scale-out when run as root), and
+# inchworm.hardware.replay on a rig process from Python.
 # Fails if any test fails.
 #
 #   bindings/zenoh/ci.sh
@@ -52,3 +53,6 @@ INCHWORM_SERVE_BIN="$TARGET/zenoh-ci/inchworm-serve" INCHWORM_REMOTE_REQUIRED=1 
 # The rig's DAQ bridge example, dry-run, driven by the core CLI through inchworm-robot-zenoh.
 INCHWORM_CLI_BIN="$TARGET/zenoh-ci/inchworm" "$VENV/bin/python" -m pytest -q -p no:cacheprovider \
     bindings/zenoh/rig/examples/test_daq_bridge.py
+# inchworm.hardware.replay on a rig from Python: the extension (no Zenoh in it) starts
+# inchworm-robot-zenoh, which drives inchworm-rig-sim (both built by the cargo test above).
+INCHWORM_RIG_BIN_DIR="$TARGET/zenoh-ci" INCHWORM_RIG_REQUIRED=1 "$VENV/bin/python" -m pytest -q tests/test_hardware_rig.py

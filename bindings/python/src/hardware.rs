@@ -1,13 +1,16 @@
-//! `NativeTwinSession`: `RoofCrawl` on the hardware twin, behind the interlocks, logged to
-//! MCAP. The Python function `inchworm.hardware.replay` drives it with an SB3 policy.
+//! `NativeReplaySession`: `RoofCrawl` on a robot (the hardware twin, a recorded session, a
+//! rig behind its helper process), behind the interlocks, logged to MCAP. The Python
+//! function `inchworm.hardware.replay` drives it with an SB3 policy.
 
 use crate::errors::IntoPyResult;
 use crate::single::outcome_dict;
+use inchworm::effects::{AppliedEffect, EffectStack};
 use inchworm::hardware::{
-    roof_crawl_on_robot, twin_for_env, FrameSource, InterlockSettings, SessionLog, TrueView, TwinConfig, TwinStack,
-    VisionMeasurement,
+    open_robot, roof_crawl_on_robot, twin_for_env, EStopRelay, FrameSource, InterlockSettings, SessionLog,
+    SessionSafety, SessionStack, TrueView, TwinConfig, VisionMeasurement,
 };
 use inchworm::math::Rng;
+use inchworm::plant::Plant;
 use inchworm::render::camera::{render_camera_frame as render_frame, CameraScene, CameraSetup};
 use inchworm::rl::{voltages_of, EnvConfig, RoofCrawl, Task};
 use numpy::ndarray::{Array2, Array3};
@@ -19,43 +22,83 @@ use pyo3::types::PyDict;
 /// `(obs, reward, terminated, info)` of a step.
 type StepResult<'py> = (Bound<'py, PyArray1<f32>>, f64, bool, Bound<'py, PyDict>);
 
-/// A `RoofCrawl` session on the twin.
+/// A `RoofCrawl` session on a robot.
 #[pyclass(module = "inchworm._native", unsendable)]
-pub struct NativeTwinSession {
-    task: RoofCrawl<TwinStack>,
+pub struct NativeReplaySession {
+    task: RoofCrawl<SessionStack<Box<dyn Plant>>>,
     log: SessionLog,
 }
 
+/// The session of `config` on `plant` (a model of `robot`), its e-stop presses (a rig's)
+/// relayed to the interlocks.
+fn session_on(
+    config: &EnvConfig,
+    robot: &inchworm::robot::Robot,
+    (plant, relay): (Box<dyn Plant>, EStopRelay),
+    log_path: &str,
+    (slew_v_per_s, model_effects): (f64, Vec<String>),
+) -> PyResult<NativeReplaySession> {
+    let effects = model_effects.iter().map(|s| AppliedEffect::parse(s)).collect::<inchworm::Result<Vec<_>>>().py()?;
+    let safety = SessionSafety {
+        interlocks: InterlockSettings { slew_v_per_s, ..InterlockSettings::default() },
+        model_effects: EffectStack::new(effects),
+    };
+    let (task, log) = roof_crawl_on_robot(config, robot, plant, (std::path::Path::new(log_path), safety)).py()?;
+    relay.connect(task.plant().estop());
+    Ok(NativeReplaySession { task, log })
+}
+
 #[pymethods]
-impl NativeTwinSession {
-    /// `NativeTwinSession(options_json, twin_json, log_path, slew_v_per_s=5000)`: the
-    /// environment's options (as for `RoofCrawl`), the twin's settings (see
-    /// `inchworm.hardware.SimulatedRobot`), the MCAP log to write, the interlocks' slew limit.
+impl NativeReplaySession {
+    /// `NativeReplaySession(options_json, twin_json, log_path, slew_v_per_s=5000,
+    /// frame_source=None, model_effects=[])`: a session on the twin. The environment's
+    /// options (as for `RoofCrawl`), the twin's settings (see
+    /// `inchworm.hardware.SimulatedRobot`), the MCAP log to write, the interlocks' slew limit,
+    /// the effects the shield's model includes.
     /// `frame_source`, if given, is a camera of Python's: called as
     /// `frame_source(underside_m, thickness_m, t_s)` with the true underside (world, an
     /// (n, 2) float64 array) of every frame, it returns `(back_x_m, points_m)` — the measured
     /// back end and underside (body frame, (k, 2)) — e.g. a renderer and `inchworm.vision`.
     #[new]
-    #[pyo3(signature = (options_json, twin_json, log_path, slew_v_per_s=5000.0, frame_source=None))]
+    #[pyo3(signature = (options_json, twin_json, log_path, slew_v_per_s=5000.0, frame_source=None, model_effects=Vec::new()))]
     fn new(
         options_json: &str,
         twin_json: &str,
         log_path: &str,
         slew_v_per_s: f64,
         frame_source: Option<Py<PyAny>>,
+        model_effects: Vec<String>,
     ) -> PyResult<Self> {
         let config = EnvConfig::from_json(options_json).py()?;
         let twin: TwinConfig =
             serde_json::from_str(twin_json).map_err(|e| PyValueError::new_err(format!("twin settings: {e}")))?;
         let robot = config.load_robot().py()?;
-        let settings = InterlockSettings { slew_v_per_s, ..InterlockSettings::default() };
         let mut robot_twin = twin_for_env(&config, &robot, &twin).py()?;
         if let Some(source) = frame_source {
             robot_twin.set_frame_source(std::sync::Arc::new(PythonCamera(source)));
         }
-        let (task, log) =
-            roof_crawl_on_robot(&config, &robot, robot_twin, (std::path::Path::new(log_path), settings)).py()?;
-        Ok(NativeTwinSession { task, log })
+        let plant: Box<dyn Plant> = Box::new(robot_twin);
+        session_on(&config, &robot, (plant, EStopRelay::default()), log_path, (slew_v_per_s, model_effects))
+    }
+
+    /// `NativeReplaySession.on_robot(options_json, robot, log_path, slew_v_per_s=5000,
+    /// model_effects=[])`: a session on the robot `robot` names: `zenoh:<id>[@ENDPOINT]` (a
+    /// rig, through the `inchworm-robot-zenoh` helper on `PATH`: this extension links no
+    /// Zenoh) or `file:LOG.mcap` (a recorded session). A rig's `estop` key presses the
+    /// interlocks' e-stop.
+    #[staticmethod]
+    #[pyo3(signature = (options_json, robot, log_path, slew_v_per_s=5000.0, model_effects=Vec::new()))]
+    fn on_robot(
+        options_json: &str,
+        robot: &str,
+        log_path: &str,
+        slew_v_per_s: f64,
+        model_effects: Vec<String>,
+    ) -> PyResult<Self> {
+        let config = EnvConfig::from_json(options_json).py()?;
+        let model = config.load_robot().py()?;
+        let plant = open_robot(robot, "robot").py()?;
+        session_on(&config, &model, plant, log_path, (slew_v_per_s, model_effects))
     }
 
     /// Starts the episode (the course drawn with `seed`); returns the observation.
@@ -99,7 +142,7 @@ impl NativeTwinSession {
     }
 }
 
-/// A Python callable as the twin's camera (see `NativeTwinSession`'s `frame_source`).
+/// A Python callable as the twin's camera (see `NativeReplaySession`'s `frame_source`).
 struct PythonCamera(Py<PyAny>);
 
 impl FrameSource for PythonCamera {

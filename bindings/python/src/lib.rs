@@ -19,7 +19,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<single::NativeEnv>()?;
     m.add_class::<vector::NativeVecEnv>()?;
     m.add_class::<model::Model>()?;
-    m.add_class::<hardware::NativeTwinSession>()?;
+    m.add_class::<hardware::NativeReplaySession>()?;
     m.add_function(wrap_pyfunction!(hardware::render_camera_frame, m)?)?;
     m.add_function(wrap_pyfunction!(hardware::camera_setup_json, m)?)?;
     control::register(m)?;

@@ -15,7 +15,7 @@ __all__ = [
     "Model",
     "TargetShapeController",
     "RoofController",
-    "NativeTwinSession",
+    "NativeReplaySession",
     "render_camera_frame",
     "camera_setup_json",
     "diagnose_json",
@@ -147,8 +147,8 @@ class RoofController:
     def last_plan(self, index: int) -> Optional[tuple[list[float], float, Optional[float], float, int]]: ...
 
 @final
-class NativeTwinSession:
-    """A ``RoofCrawl`` session on the twin behind the interlocks and the log (see ``inchworm.hardware``)."""
+class NativeReplaySession:
+    """A ``RoofCrawl`` session on a robot behind the interlocks and the log (see ``inchworm.hardware``)."""
 
     def __new__(
         cls,
@@ -157,7 +157,16 @@ class NativeTwinSession:
         log_path: str,
         slew_v_per_s: float = 5000.0,
         frame_source: Optional[object] = None,
-    ) -> "NativeTwinSession": ...
+        model_effects: Sequence[str] = ...,
+    ) -> "NativeReplaySession": ...
+    @staticmethod
+    def on_robot(
+        options_json: str,
+        robot: str,
+        log_path: str,
+        slew_v_per_s: float = 5000.0,
+        model_effects: Sequence[str] = ...,
+    ) -> "NativeReplaySession": ...
     def reset(self, seed: int = 0) -> npt.NDArray[np.float32]: ...
     def step(self, action: npt.NDArray[np.float32]) -> tuple[npt.NDArray[np.float32], float, bool, dict]: ...
     def interventions(self) -> dict[str, int]: ...

@@ -1,8 +1,13 @@
-"""Replaying policies on a robot: the hardware twin, behind the safety interlocks, logged.
+"""Replaying policies on a robot (the hardware twin, a Zenoh rig, a recorded session), behind
+the safety interlocks, logged.
 
 ``replay(policy, robot, course=...)`` runs a stable-baselines3 policy (anything with
 ``predict(obs, deterministic=True) -> (action, state)``, or a plain callable ``obs -> action``)
-on ``RoofCrawl`` over ``robot``, one gait cycle per step. The observation is built by the
+on ``RoofCrawl`` over ``robot``, one gait cycle per step. ``robot`` is the twin
+(``SimulatedRobot``), ``"zenoh:<id>[@ENDPOINT]"`` — a rig speaking the rig protocol, reached
+through the ``inchworm-robot-zenoh`` helper process found on ``PATH`` (``cargo build -p
+inchworm-rig``; this package links no Zenoh), exactly as ``inchworm replay --robot zenoh:`` —
+or ``"file:LOG.mcap"``, a recorded session played back. The observation is built by the
 environment's own Rust code from the robot's measured frames, so the policy sees on the robot
 what it saw in training; pass the training ``VecNormalize`` (loaded with
 ``VecNormalize.load(path, venv)``) as ``vec_normalize`` and its observation normalisation is
@@ -30,7 +35,7 @@ from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
 
-from inchworm._native import NativeTwinSession
+from inchworm._native import NativeReplaySession
 from inchworm._options import options_json
 
 __all__ = ["SimulatedRobot", "ReplayResult", "replay"]
@@ -96,9 +101,21 @@ def _policy_function(policy: Any) -> Callable[[np.ndarray], np.ndarray]:
     raise TypeError(f"policy must have predict(obs, deterministic=True) or be callable, got {type(policy).__name__}")
 
 
+def _session(robot: Any, options: str, log: str, slew_v_per_s: float, model_effects: list) -> NativeReplaySession:
+    """The native session on ``robot`` (the twin, or a robot spec)."""
+    if isinstance(robot, SimulatedRobot):
+        return NativeReplaySession(options, robot.to_json(), log, slew_v_per_s, robot.frame_source, model_effects)
+    if isinstance(robot, str):
+        return NativeReplaySession.on_robot(options, robot, log, slew_v_per_s, model_effects)
+    raise TypeError(
+        "robot must be an inchworm.hardware.SimulatedRobot or a robot spec 'zenoh:<id>[@ENDPOINT]' or "
+        f"'file:LOG.mcap', got {type(robot).__name__}"
+    )
+
+
 def replay(
     policy: Any,
-    robot: SimulatedRobot,
+    robot: Any,
     course: str = "paper_step",
     steps: int = 100,
     seed: int = 0,
@@ -106,26 +123,29 @@ def replay(
     vec_normalize: Any = None,
     slew_v_per_s: float = 5000.0,
     progress: bool = False,
+    model_effects: Sequence[str] = (),
     **env_options: Any,
 ) -> ReplayResult:
     """Runs ``policy`` on ``RoofCrawl`` over ``robot`` for up to ``steps`` gait cycles.
 
     ``env_options`` are the environment's options as in training (``action_mode``,
     ``roof_samples``, ...). Stops early when the episode ends (a collision or the course's
-    finish). ``log`` is the MCAP file to write (a temporary file if None). Raises what the
-    robot raises: ``RuntimeError`` for a tripped interlock (a stuck DAQ), ``ValueError`` for a
-    non-finite action.
+    finish). ``log`` is the MCAP file to write (a temporary file if None). ``model_effects``
+    (``"name:param=value"``, e.g. what ``inchworm diagnose`` named) join the model of the
+    interlocks' shield. Raises what the robot raises: ``RuntimeError`` for a tripped interlock
+    (a stuck DAQ, a rig that died: the fault is latched and the robot sent to 0 V),
+    ``ValueError`` for a non-finite action or a bad robot spec, ``ConnectionError`` or
+    ``TimeoutError`` for a rig that cannot be reached, ``NotImplementedError`` without the
+    ``inchworm-robot-zenoh`` helper.
     """
-    if not isinstance(robot, SimulatedRobot):
-        raise TypeError(f"robot must be an inchworm.hardware.SimulatedRobot, got {type(robot).__name__}")
     act = _policy_function(policy)
     if vec_normalize is not None:
         vec_normalize.training = False
         vec_normalize.norm_reward = False
     if log is None:
         log = os.path.join(tempfile.mkdtemp(prefix="inchworm-replay-"), "session.mcap")
-    options = dict(env_options, course=course)
-    session = NativeTwinSession(options_json(options), robot.to_json(), str(log), slew_v_per_s, robot.frame_source)
+    options = options_json(dict(env_options, course=course))
+    session = _session(robot, options, str(log), slew_v_per_s, list(model_effects))
     obs = session.reset(seed)
     result = ReplayResult([obs], [], [], [], 0.0, 0, {}, str(log), 0)
     try:
