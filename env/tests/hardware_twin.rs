@@ -171,3 +171,51 @@ fn tempdir() -> std::path::PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// One sample as the robot showed it: time, back x, the profile's points.
+type Seen = (Option<f64>, f64, Vec<(f64, f64)>);
+
+/// Every sample a plant shows over `ramps` ramps of the arch scaled by the ramp's index.
+fn frames_of(plant: &mut dyn Plant, ramps: usize) -> Vec<Seen> {
+    let mut frames = Vec::new();
+    for k in 0..ramps {
+        let v: Vec<f64> = ARCH.iter().map(|a| a * (0.5 + 0.15 * (k % 3) as f64)).collect();
+        plant.ramp(Ramp::to(&v), &mut |s| frames.push((s.time_s, s.back_x, s.profile.polyline(0.0, 16)))).unwrap();
+    }
+    frames
+}
+
+#[test]
+fn a_twin_snapshot_branches_the_session_and_replays_what_followed_bit_for_bit() {
+    // What the snapshot must carry: the history effect's voltage history, the camera's random
+    // stream, its late frames in flight, the converters' lag and the clock.
+    let options = TwinOptions {
+        seed: 5,
+        effects: EffectStack::new(vec![AppliedEffect::parse("hysteresis:width_v=250,weight=0.15").unwrap()]),
+        camera: CameraOptions {
+            noise_m: 1e-4,
+            late_probability: 0.3,
+            drop_probability: 0.1,
+            ..CameraOptions::default()
+        },
+        slew_v_per_s: Some(4000.0),
+        ..TwinOptions::default()
+    };
+    let mut a = twin(options.clone());
+    assert!(a.info().snapshots);
+    frames_of(&mut a, 3);
+    let branch = a.snapshot().unwrap();
+    let first = frames_of(&mut a, 4);
+    a.restore(&branch).unwrap();
+    let again = frames_of(&mut a, 4);
+    assert_eq!(first, again, "the branch replays what followed");
+    // And it is what an unbranched twin does.
+    let mut b = twin(options);
+    frames_of(&mut b, 3);
+    assert_eq!(frames_of(&mut b, 4), first);
+    // A state of another plant is refused, and the twin's cannot be encoded.
+    let mut sim = inchworm::sim::Crawler::new(Robot::default_robot(), Default::default(), 0.0).unwrap();
+    assert!(a.restore(&Plant::snapshot(&sim).unwrap()).unwrap_err().to_string().contains("not a twin's"));
+    assert!(Plant::restore(&mut sim, &branch).is_err());
+    assert!(bincode::serialize(&branch).is_err());
+}

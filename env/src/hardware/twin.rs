@@ -17,7 +17,8 @@
 //!   ramp then fails with a timeout).
 //!
 //! The clearance to the roof and collisions are the simulator's (a collision is a physical
-//! event). Seeded: the same options and seed give the same session, bit for bit. With no
+//! event). Seeded: the same options and seed give the same session, bit for bit; a
+//! [`Plant::snapshot`] (in memory) branches a session, restoring it replays what followed. With no
 //! effects, no slew limit and a perfect camera, a ramp is the simulator's own ramp, so a
 //! task on the twin is the task on the simulator.
 
@@ -25,7 +26,7 @@ use super::camera::{Camera, CameraOptions, Frame};
 use crate::effects::{EffectStack, Need};
 use crate::error::{Error, Result};
 use crate::math::rng::Rng;
-use crate::plant::{Clock, Plant, PlantInfo, Profile, Ramp, Sample};
+use crate::plant::{Clock, Plant, PlantInfo, PlantState, Profile, Ramp, Sample};
 use crate::robot::Robot;
 use crate::sim::crawl::{CrawlOptions, Crawler, PhaseReport};
 
@@ -326,7 +327,7 @@ impl Plant for SimulatedRobot {
             length: robot.length(),
             thickness: robot.thickness(),
             measured: true,
-            snapshots: false,
+            snapshots: true,
             slew_limit: self.slew_v_per_s,
         }
     }
@@ -374,6 +375,23 @@ impl Plant for SimulatedRobot {
 
     fn set_effects(&mut self, effects: EffectStack) -> Result<()> {
         self.install_effects(effects);
+        Ok(())
+    }
+
+    /// The whole twin (simulator, camera with its random stream and pending frames, the
+    /// converters, the voltage history, the clock), in memory: restoring it replays what
+    /// followed bit for bit.
+    fn snapshot(&self) -> Result<PlantState> {
+        Ok(PlantState::InMemory { plant: "twin".into(), state: std::sync::Arc::new(self.clone()) })
+    }
+
+    fn restore(&mut self, state: &PlantState) -> Result<()> {
+        let twin = match state {
+            PlantState::InMemory { state, .. } => state.downcast_ref::<SimulatedRobot>(),
+            _ => None,
+        };
+        let twin = twin.ok_or_else(|| Error::invalid("twin restore", "the state is not a twin's snapshot"))?;
+        *self = twin.clone();
         Ok(())
     }
 }

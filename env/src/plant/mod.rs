@@ -134,6 +134,16 @@ pub enum PlantState {
         /// World x of the back end (m).
         back_x: f64,
     },
+    /// The state of a plant kept whole in memory (the hardware twin: its simulator, camera
+    /// stream and voltage history), to branch a run within the process; it cannot be
+    /// encoded (serialising it is an error).
+    #[serde(skip)]
+    InMemory {
+        /// Which plant took it (its [`PlantInfo::name`]).
+        plant: String,
+        /// The plant's own copy of itself.
+        state: std::sync::Arc<dyn std::any::Any + Send + Sync>,
+    },
 }
 
 /// Something that takes voltage commands and shows a shape: the simulator, a test double, a
