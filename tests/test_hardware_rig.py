@@ -68,13 +68,19 @@ class Rig:
         self.proc.wait(timeout=20)
 
 
+def crawling_policy(obs):
+    """Forward gaits of ~75 % of the tallest arch that change with what the policy sees."""
+    return np.clip(0.75 + 0.05 * np.tanh(obs[:5]), -1.0, 1.0).astype(np.float32)
+
+
 def test_replay_on_a_zenoh_rig_equals_replay_on_the_in_process_twin(rig_bin, tmp_path):
     rig = Rig(rig_bin, "pybench")
+    gaits = dict(course="paper_step", steps=8, action_mode="gait_fraction")
     try:
-        remote = replay(obs_policy, rig.spec, course="paper_step", steps=8, log=str(tmp_path / "rig.mcap"))
+        remote = replay(crawling_policy, rig.spec, log=str(tmp_path / "rig.mcap"), **gaits)
     finally:
         rig.kill()
-    local = replay(obs_policy, SimulatedRobot(), course="paper_step", steps=8, log=str(tmp_path / "twin.mcap"))
+    local = replay(crawling_policy, SimulatedRobot(), log=str(tmp_path / "twin.mcap"), **gaits)
     assert len(remote.observations) == len(local.observations) == 9
     # The rig's frames cross as 64 resampled points (the plant boundary passes a profile), so
     # the observation's shape entries and the reward differ by round-off; motion is the twin's.
@@ -118,6 +124,7 @@ def test_a_rig_killed_mid_replay_latches_a_fault_within_a_bounded_time(rig_bin, 
     assert waited < DEAD_RIG_BOUND_S, f"the dead rig stopped the replay after {waited:.2f} s"
     faults = logged_faults(log)
     assert len(faults) == 1 and "rig pydoomed" in faults[0]["detail"], faults
+    print(f"the replay stopped {waited:.3f} s after the kill: {failure.value}")
 
 
 def test_a_missing_rig_a_bad_spec_and_a_missing_helper_are_clear_errors(rig_bin, tmp_path, monkeypatch):

@@ -16,7 +16,8 @@
 
 use inchworm_zenoh::{RemoteError, RemoteResult};
 
-/// The namespace of robots.
+/// The namespace of robots: the env servers' namespace with the chunk no server may take
+/// ([`inchworm_zenoh::keys::ROBOTS_CHUNK`]), so a rig's keys never meet a server's.
 pub const ROBOTS: &str = "inchworm/v1/robot";
 
 /// Checks a rig id: 1–64 ASCII letters, digits, `-` or `_`.
@@ -44,5 +45,8 @@ mod tests {
             assert!(check_rig_id(bad).is_err(), "{bad}");
         }
         assert_eq!(rig_key("bench-1", "cmd"), "inchworm/v1/robot/bench-1/cmd");
+        use inchworm_zenoh::keys::{check_server_id, NAMESPACE, ROBOTS_CHUNK};
+        assert_eq!(ROBOTS, format!("{NAMESPACE}/{ROBOTS_CHUNK}"));
+        assert!(check_server_id(ROBOTS_CHUNK).is_err(), "a server named 'robot' would answer the rigs' queries");
     }
 }

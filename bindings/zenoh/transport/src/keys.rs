@@ -7,6 +7,7 @@
 //! | `inchworm/v1/<server>/group/<group>/<op>` | queryable: `reset`, `step`, `get_state`, `set_state`, `render`, `outcomes`, `close` |
 //! | `inchworm/v1/<server>/alive` | liveliness token of a server |
 //! | `inchworm/v1/clients/<client>` | liveliness token of a client (16 hex digits) |
+//! | `inchworm/v1/robot/<rig>/…` | the robot rigs' keys (`inchworm-rig`): no server may take `robot` |
 
 use crate::error::{RemoteError, RemoteResult};
 use inchworm_wire::Kind;
@@ -17,13 +18,20 @@ pub const NAMESPACE: &str = "inchworm/v1";
 /// The chunk under which clients declare their liveliness tokens (no server may take it).
 pub const CLIENTS_CHUNK: &str = "clients";
 
-/// Checks a server id: 1–64 ASCII letters, digits, `-` or `_`, not `clients`.
+/// The chunk under which the robot rigs' keys lie (no server may take it: a server's
+/// queryable `inchworm/v1/robot/**` would answer the rigs' queries).
+pub const ROBOTS_CHUNK: &str = "robot";
+
+/// Checks a server id: 1–64 ASCII letters, digits, `-` or `_`, not `clients` nor `robot`.
 pub fn check_server_id(id: &str) -> RemoteResult<()> {
     let ok_chars = id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
-    if id.is_empty() || id.len() > 64 || !ok_chars || id == CLIENTS_CHUNK {
+    if id.is_empty() || id.len() > 64 || !ok_chars || id == CLIENTS_CHUNK || id == ROBOTS_CHUNK {
         return Err(RemoteError::config(
             "server id",
-            format!("'{id}' must be 1-64 letters, digits, '-' or '_' (and not '{CLIENTS_CHUNK}')"),
+            format!(
+                "'{id}' must be 1-64 letters, digits, '-' or '_' (and not '{CLIENTS_CHUNK}' nor '{ROBOTS_CHUNK}', \
+                 reserved for clients and robot rigs)"
+            ),
         ));
     }
     Ok(())
@@ -121,7 +129,7 @@ mod tests {
     fn server_ids_are_checked() {
         assert!(check_server_id("rig_1-a").is_ok());
         assert!(check_server_id(&default_server_id()).is_ok());
-        for bad in ["", "a/b", "*", "clients", "a b", &"x".repeat(65)] {
+        for bad in ["", "a/b", "*", "clients", "robot", "a b", &"x".repeat(65)] {
             assert!(check_server_id(bad).is_err(), "{bad}");
         }
     }
