@@ -3,7 +3,9 @@ env-steps/s in-process vs over Zenoh on loopback, with the Rust client and the P
 at N = 1, 16, 64, with repeated actions (in the open: no roof, no collision, the simulator
 replays its remembered cycle, so the transport, not the physics, is measured) and with random
 actions (on the task's default procedural courses); in the same run the bare Zenoh get/reply round trip with the step's own payload
-sizes (the transport's floor), and 32 clients stepping at once.
+sizes (the transport's floor), and 32 clients stepping at once. The rows of one N (floor,
+in-process, remote, both action kinds) are measured interleaved: ten short bursts of each in
+turn, so a change of the shared machine's load during the run touches them alike.
 
     python baselines/bench_remote.py                    # RoofCrawl, 8 sub-steps, 3 s per row
     python baselines/bench_remote.py --seconds 5 --markdown --json out/bench_remote.json
@@ -14,9 +16,14 @@ client's rows (``cargo bench -p inchworm-serve --bench remote``), then the Pytho
 stops the servers. Release binaries are taken from ``INCHWORM_SERVE_BIN``'s directory or
 ``$CARGO_TARGET_DIR/release`` (``cargo build --release -p inchworm-serve`` builds them).
 
-Derived columns: ``server`` is what the server adds to the bare round trip, remote p50 minus
-in-process p50 minus floor p50 (repeated actions), as a share of the floor (goal ≤ 20 %);
-``remote/in-process`` is the throughput ratio (goal ≥ 80 % at N = 64, random actions).
+Derived columns: ``server / floor`` is what the remote path adds to the bare round trip,
+(remote p50 − in-process p50 − floor p50) / floor p50, repeated actions, each client against
+its own floor (goal ≤ 20 %); ``remote / in-process`` is the throughput ratio (goal ≥ 80 % at
+N = 64, random actions); the last column is the server's own account of the group's steps
+(its "group closed" log line): mean µs from the query's arrival to the step's start (decoding,
+and for a step handed to the group's thread the hand-over), of the step, and of encoding and
+sending the reply, and how many steps ran inline in the network callback.
+``--inline-budget-ms 0`` makes the server hand every step to its group's thread (for comparison).
 """
 
 from __future__ import annotations
@@ -27,7 +34,9 @@ import os
 import shlex
 import socket
 import subprocess
+import re
 import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -50,6 +59,7 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--substeps", type=int, default=8, help="RoofCrawl sub-steps per phase (default 8, the task's)")
     p.add_argument("--clients", type=int, default=32, help="concurrent clients of the crowd row (default 32; 0 skips it)")
     p.add_argument("--no-rust", action="store_true", help="skip the Rust client's rows")
+    p.add_argument("--inline-budget-ms", type=float, help="the server's inline budget (default: the server's; 0: every step through the group's thread)")
     p.add_argument("--markdown", action="store_true", help="print a README-ready markdown table")
     p.add_argument("--json", type=Path, help="also write every row as JSON here")
     a = p.parse_args(argv)
@@ -77,8 +87,8 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def start(cmd: list[str]) -> subprocess.Popen:
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+def start(cmd: list[str], log: Any = subprocess.DEVNULL) -> subprocess.Popen:
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=log, text=True)
     line = proc.stdout.readline()
     if not line.startswith("ready"):
         proc.kill()
@@ -86,19 +96,35 @@ def start(cmd: list[str]) -> subprocess.Popen:
     return proc
 
 
-def sample(seconds: float, step: Callable[[int], Any]) -> list[float]:
-    """Latencies (s) of ``step(k)`` for ``seconds`` (at least 30 calls) after a warm-up."""
-    end, k = time.perf_counter() + seconds / 5, 0
-    while time.perf_counter() < end or k < 5:
-        step(k)
-        k += 1
-    out, start_t = [], time.perf_counter()
-    while (time.perf_counter() - start_t < seconds or len(out) < 30) and len(out) < 20000:
-        t = time.perf_counter()
-        step(k)
-        out.append(time.perf_counter() - t)
-        k += 1
-    return out
+#: Bursts per probe in an interleaved run, and most calls in one burst.
+ROUNDS, BURST_CALLS = 10, 2000
+
+
+class Probe:
+    """One measured operation of an interleaved run: ``step(k)`` and its latencies (s)."""
+
+    def __init__(self, what: str, actions: str, step: Callable[[int], Any]) -> None:
+        self.what, self.actions, self.step, self.lat, self.calls = what, actions, step, [], 0
+
+    def burst(self, seconds: float, least: int, timed: bool) -> None:
+        start_t, k = time.perf_counter(), 0
+        while (time.perf_counter() - start_t < seconds or k < least) and k < BURST_CALLS:
+            t = time.perf_counter()
+            self.step(self.calls)
+            if timed:
+                self.lat.append(time.perf_counter() - t)
+            self.calls += 1
+            k += 1
+
+
+def interleave(probes: Sequence[Probe], seconds: float) -> None:
+    """Runs the probes in turn, ``ROUNDS`` short bursts each (``seconds`` per probe in all, after
+    a warm-up of a fifth of that), so a change of the machine's load touches every row alike."""
+    for p in probes:
+        p.burst(seconds / 5, 5, False)
+    for _ in range(ROUNDS):
+        for p in probes:
+            p.burst(seconds / ROUNDS, 3, True)
 
 
 def row(what: str, n: int, actions: str, lat: list[float], client: str = "python") -> dict:
@@ -127,24 +153,31 @@ def python_rows(a: argparse.Namespace, endpoint: str, server_id: str, floor_ep: 
     rows = []
     floor = zenoh.open(zenoh.Config.from_json5(json.dumps(zenoh_json([floor_ep]))))
     time.sleep(0.5)
+    obs_len = gym.make("inchworm/RoofCrawl-v0").observation_space.shape[0]
     for n in a.ns:
-        obs_len = gym.make("inchworm/RoofCrawl-v0").observation_space.shape[0]
         req = len(_wire.request("step", 1, 1, 1, n, [_wire.section("actions", _wire.F32, (n, 5), bytes(20 * n))]))
         # The reply: header, obs (n, d) f32, rewards (n) f64, two bool (n) flags; 8-byte aligned.
         rep = 40 + 16 + 4 * n * obs_len + (-4 * n * obs_len % 8) + 8 + 8 * n + 2 * (8 + n + (-n % 8))
         q = floor.declare_querier(f"inchworm/floor/{rep}", consolidation=zenoh.ConsolidationMode.NONE)
         payload = bytes(req)
-        rows.append({**row("floor", n, "-", sample(a.seconds, lambda k: q.get(payload=payload).recv().ok.payload.to_bytes())), "request_bytes": req, "reply_bytes": rep})
-        q.undeclare()
+        probes = [Probe("floor", "-", lambda k: q.get(payload=payload).recv().ok.payload.to_bytes())]
+        envs, groups = [], {}
         for name, pool in pools(n).items():
             opts = course_options(a, name)
             local = gym.make_vec("inchworm/RoofCrawl-v0", num_envs=n, vectorization_mode="vector_entry_point", **opts)
             far = RemoteVectorEnv(endpoint, "RoofCrawl", n, server=server_id, **opts)
+            groups[name] = far._native.group_id
             for what, env in (("in-process", local), ("remote", far)):
                 env.reset(seed=0)
-                rows.append(row(what, n, name, sample(a.seconds, lambda k: env.step(pool[k % len(pool)]))))
-            far.close()
-            local.close()
+                probes.append(Probe(what, name, lambda k, env=env, pool=pool: env.step(pool[k % len(pool)])))
+            envs += [local, far]
+        interleave(probes, a.seconds)
+        for p in probes:
+            extra = {"request_bytes": req, "reply_bytes": rep} if p.what == "floor" else {"group": groups[p.actions]} if p.what == "remote" else {}
+            rows.append({**row(p.what, n, p.actions, p.lat), **extra})
+        q.undeclare()
+        for env in envs:
+            env.close()
     floor.close()
     return rows
 
@@ -192,12 +225,28 @@ def rust_rows(a: argparse.Namespace, endpoint: str, server_id: str, floor_ep: st
     return [json.loads(line) for line in out.stdout.splitlines() if line.startswith("{")]
 
 
+GROUP_CLOSED = re.compile(r"group closed group=(\d+) .*steps=(\d+) inline=(\d+) wait_us=([\d.]+) run_us=([\d.]+) reply_us=([\d.]+)")
+
+
+def server_times(log: str) -> dict[int, dict]:
+    """The server's own account of each group's steps (its "group closed" log lines): steps,
+    how many ran inline, and the mean µs from the query's arrival to the step's start (wait),
+    of the step (run) and of encoding and sending the reply (reply)."""
+    out = {}
+    for m in GROUP_CLOSED.finditer(log):
+        group, steps, inline = (int(x) for x in m.group(1, 2, 3))
+        out[group] = {"server_steps": steps, "server_inline": inline, **{k: float(v) for k, v in zip(("server_wait_us", "server_run_us", "server_reply_us"), m.group(4, 5, 6))}}
+    return out
+
+
 def table(rows: list[dict], markdown: bool) -> str:
-    head = ["client", "N", "actions", "what", "p50 ms", "p99 ms", "env-steps/s", "server / floor", "remote / in-process"]
+    head = ["client", "N", "actions", "what", "p50 ms", "p99 ms", "env-steps/s", "server / floor", "remote / in-process", "server µs wait / run / reply (inline)"]
     get = {(r["client"], r["n"], r["actions"], r["what"]): r for r in rows}
     lines = []
     for r in rows:
-        extra = ["", ""]
+        extra = ["", "", ""]
+        if "server_steps" in r:
+            extra[2] = f"{r['server_wait_us']:.0f} / {r['server_run_us']:.0f} / {r['server_reply_us']:.0f} ({r['server_inline']:,} of {r['server_steps']:,})"
         if r["what"] == "remote":
             inproc, floor = get.get((r["client"], r["n"], r["actions"], "in-process")), get.get((r["client"], r["n"], "-", "floor"))
             if inproc and floor and r["actions"] == "repeat":
@@ -220,7 +269,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     d = binaries()
     load0 = os.getloadavg()[0]
     endpoint, floor_ep, sid = f"tcp/127.0.0.1:{free_port()}", f"tcp/127.0.0.1:{free_port()}", "bench"
-    server = start([str(d / "inchworm-serve"), "--listen", endpoint, "--id", sid, "--max-groups-per-client", "64", "--max-envs", "4096"])
+    budget = [] if a.inline_budget_ms is None else ["--inline-budget-ms", str(a.inline_budget_ms)]
+    log = tempfile.TemporaryFile("w+")
+    server = start([str(d / "inchworm-serve"), "--listen", endpoint, "--id", sid, "--max-groups-per-client", "64", "--max-envs", "4096", *budget], log)
     floor = start([str(d / "inchworm-remote"), "--listen", floor_ep, "floor-serve"])
     try:
         rows = [] if a.no_rust else rust_rows(a, endpoint, sid, floor_ep)
@@ -231,8 +282,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         for p in (server, floor):
             p.terminate()
             p.wait()
+    log.seek(0)
+    times = server_times(log.read())
+    for r in rows:
+        r.update(times.get(r.get("group", 0), {}))
     load = os.getloadavg()[0]
-    print(f"# bench_remote.py {shlex.join(sys.argv[1:])}: RoofCrawl, {a.substeps} sub-steps, {os.cpu_count()} cores, loopback; load average {load0:.1f} -> {load:.1f}")
+    print(f"# bench_remote.py {shlex.join(sys.argv[1:])}: RoofCrawl, {a.substeps} sub-steps, {os.cpu_count()} cores, loopback, rows of one N interleaved; load average {load0:.1f} -> {load:.1f}")
     print(table(rows, a.markdown))
     if a.json:
         a.json.parent.mkdir(parents=True, exist_ok=True)

@@ -64,6 +64,8 @@ def test_remote_rollouts_are_bit_identical_to_in_process_ones(server, mode):
         s1, s2 = r.step(a), n.step(a)
         for x, y, name in zip(s1[:4], s2[:4], ("obs", "rewards", "terminated", "truncated")):
             assert x.dtype == y.dtype and x.tobytes() == y.tobytes(), f"{mode} step {t}: {name}"
+            # Views of the reply's one copy, writable and contiguous as the native env's arrays.
+            assert x.flags.writeable == y.flags.writeable and x.flags.c_contiguous, f"{mode} step {t}: {name}"
         assert_same_info(s1[4], s2[4], f"{mode} step {t}")
         done = s1[2] | s1[3]
         ends += int(done.sum())

@@ -158,22 +158,25 @@ class Client:
     def receive(self, pending: tuple) -> dict:
         """The arrays of the reply to a ``send``, or the exception it deserves."""
         querier, server, kind, rid, start, replies = pending
-        key = str(querier.key_expr)
         try:
             reply = replies.recv()
         except self._zenoh.ZError:
-            waited = time.monotonic() - start
+            waited, key = time.monotonic() - start, str(querier.key_expr)
             if waited + 0.05 >= self.timeout:
                 raise RemoteTimeout(f"no {kind} reply from server {server} within {self.timeout:g} s ({key})") from None
             raise RemoteUnavailable(f"no inchworm server answered on {key}: server {server} is not running, not reachable, restarted (call reset() to reconnect), or refused this client", server=server) from None
         ok = reply.ok
-        data = (ok.payload if ok is not None else reply.err.payload).to_bytes()
-        if ok is None and data == b"Timeout":
-            raise RemoteTimeout(f"no {kind} reply from server {server} within {self.timeout:g} s ({key})")
+        if ok is not None:
+            # One copy into a buffer of our own: the arrays are writable views of it.
+            data: Union[bytes, bytearray] = bytearray(ok.payload.to_bytes())
+        else:
+            data = reply.err.payload.to_bytes()
+            if data == b"Timeout":
+                raise RemoteTimeout(f"no {kind} reply from server {server} within {self.timeout:g} s ({querier.key_expr})")
         try:
             is_error, _, arrays = _wire.decode_reply(data, kind, rid)
         except (_wire.Garbled, ValueError) as e:
-            raise RemoteUnavailable(f"garbled reply from server {server} on {key}: {e}", server=server) from None
+            raise RemoteUnavailable(f"garbled reply from server {server} on {querier.key_expr}: {e}", server=server) from None
         if is_error:
             raise _server_error(arrays.get("meta") or {}, server)
         return arrays
@@ -276,7 +279,7 @@ class RemoteGroup:
 
     def receive_obs(self, pending: tuple) -> np.ndarray:
         """The observations of a reset or restore."""
-        return self.client.receive(pending)["obs"].copy()
+        return self.client.receive(pending)["obs"]
 
     def reset(self, seeds: Optional[Sequence[Optional[int]]] = None, mask: Optional[Sequence[bool]] = None) -> np.ndarray:
         """Resets the environments of ``mask`` (all if None), reseeding those with a seed; returns
@@ -295,7 +298,7 @@ class RemoteGroup:
         r = self.client.receive(pending)
         self._outcomes = _wire.outcomes_of(r) if "success" in r else None
         fm = r.get("final_mask")
-        return (r["obs"].copy(), r["rewards"].copy(), r["terminated"].copy(), r["truncated"].copy(), None if fm is None else fm.copy(), None if fm is None else r["final_obs"].copy())
+        return (r["obs"], r["rewards"], r["terminated"], r["truncated"], fm, None if fm is None else r["final_obs"])
 
     def step(self, actions: np.ndarray) -> tuple:
         """One batched step of float32 ``(num_envs, action_len)`` actions; returns ``(obs, rewards,
@@ -319,7 +322,7 @@ class RemoteGroup:
         """Restores a snapshot into environment ``index``; returns its observation."""
         idx = _wire.array_section("index", _wire.U64, np.array([index], dtype=np.uint64))
         blob = _wire.section("state", _wire.U8, (len(state),), bytes(state))
-        return self.client.receive(self._send("set_state", [idx, blob]))["obs"][0].copy()
+        return self.client.receive(self._send("set_state", [idx, blob]))["obs"][0]
 
     def render_frames(self, indices: Sequence[int], width: int, height: int) -> list[np.ndarray]:
         """``(height, width, 3)`` uint8 frames of the environments ``indices``, one query."""

@@ -6,8 +6,9 @@ sections, each 8-byte aligned. Only what a client needs: encode requests, decode
 from __future__ import annotations
 
 import json
+import math
 import struct
-from typing import Any, Sequence
+from typing import Any, Sequence, Union
 
 import numpy as np
 
@@ -80,9 +81,14 @@ def request(kind: str, request_id: int, group_id: int, client_id: int, num_envs:
     return b"".join((header, *sections))
 
 
-def decode_reply(data: bytes, kind: str, request_id: int) -> tuple[bool, int, dict[str, Any]]:
+#: The dims of a section by its number of dimensions.
+_DIMS = [struct.Struct(f"<{k}I") for k in range(5)]
+
+
+def decode_reply(data: Union[bytes, bytearray], kind: str, request_id: int) -> tuple[bool, int, dict[str, Any]]:
     """``(is_error, num_envs, arrays by role)`` of a reply to request ``request_id`` of
-    ``kind``; JSON sections come back parsed. Raises ``Garbled`` for anything malformed."""
+    ``kind``; JSON sections come back parsed. The arrays are views of ``data`` (no copy:
+    writable if ``data`` is a ``bytearray``). Raises ``Garbled`` for anything malformed."""
     if len(data) < HEADER.size:
         raise Garbled(f"a reply has at least {HEADER.size} bytes, got {len(data)}")
     magic, version, k, flags, rid, _gid, _cid, num_envs, count, reserved = HEADER.unpack_from(data, 0)
@@ -92,25 +98,25 @@ def decode_reply(data: bytes, kind: str, request_id: int) -> tuple[bool, int, di
         raise Garbled(f"reply of kind {k} to request {rid}, expected {kind} to {request_id}")
     if count > MAX_SECTIONS or reserved:
         raise Garbled(f"bad header ({count} sections)")
-    pos, out = HEADER.size, {}
+    pos, out, end = HEADER.size, {}, len(data)
     for _ in range(count):
-        if pos + 4 > len(data):
+        if pos + 4 > end:
             raise Garbled("truncated section")
         role, dtype, ndim, _ = SECTION.unpack_from(data, pos)
-        if dtype not in _NUMPY or ndim > 4 or role not in ROLE_NAMES:
+        dt, name = _NUMPY.get(dtype), ROLE_NAMES.get(role)
+        if dt is None or ndim > 4 or name is None or pos + 4 + 4 * ndim > end:
             raise Garbled(f"bad section (role {role}, dtype {dtype}, {ndim} dimensions)")
-        dims = struct.unpack_from(f"<{ndim}I", data, pos + 4)
+        dims = _DIMS[ndim].unpack_from(data, pos + 4)
         pos += 4 + 4 * ndim
         pos += -pos % 8
-        dt = _NUMPY[dtype]
-        size = int(np.prod(dims, dtype=np.int64)) * dt.itemsize
-        if pos + size > len(data):
+        size = math.prod(dims) * dt.itemsize
+        if pos + size > end:
             raise Garbled("truncated array data")
         if dtype == JSON:
-            out[ROLE_NAMES[role]] = json.loads(data[pos : pos + size].decode())
+            out[name] = json.loads(bytes(data[pos : pos + size]).decode())
         else:
-            out[ROLE_NAMES[role]] = np.frombuffer(data, dt, size // dt.itemsize, pos).reshape(dims)
+            out[name] = np.ndarray(dims, dt, data, pos)
         pos += size + (-size % 8)
-    if pos != len(data):
-        raise Garbled(f"{len(data) - pos} bytes after the last section")
+    if pos != end:
+        raise Garbled(f"{end - pos} bytes after the last section")
     return bool(flags & FLAG_ERROR), num_envs, out

@@ -34,6 +34,8 @@ pub trait LimitsExt {
     fn owner_grace(&self) -> Duration;
     /// The reconnect grace.
     fn reconnect_grace(&self) -> Duration;
+    /// The inline budget of a step.
+    fn inline_budget(&self) -> Duration;
 }
 
 impl LimitsExt for Limits {
@@ -65,6 +67,13 @@ impl LimitsExt for Limits {
                 ));
             }
         }
+        let budget = self.inline_budget_ms;
+        if !(budget.is_finite() && (0.0..1e6).contains(&budget)) {
+            return Err(RemoteError::config(
+                "limit inline_budget_ms",
+                format!("{budget} must be a number of milliseconds, 0 or more"),
+            ));
+        }
         Ok(())
     }
 
@@ -82,6 +91,10 @@ impl LimitsExt for Limits {
 
     fn reconnect_grace(&self) -> Duration {
         Duration::from_secs_f64(self.reconnect_grace_s)
+    }
+
+    fn inline_budget(&self) -> Duration {
+        Duration::from_secs_f64(self.inline_budget_ms / 1e3)
     }
 }
 
@@ -123,7 +136,8 @@ impl ServerConfig {
 
     /// Applies the environment: the network variables of [`NetworkSettings::apply_env`] and
     /// `INCHWORM_SERVER_ID`, `INCHWORM_THREADS`, `INCHWORM_IDLE_TIMEOUT_S`,
-    /// `INCHWORM_REQUEST_TIMEOUT_S`, `INCHWORM_MAX_GROUPS_PER_CLIENT`, `INCHWORM_MAX_ENVS`.
+    /// `INCHWORM_REQUEST_TIMEOUT_S`, `INCHWORM_MAX_GROUPS_PER_CLIENT`, `INCHWORM_MAX_ENVS`,
+    /// `INCHWORM_INLINE_BUDGET_MS`.
     pub fn apply_vars(&mut self, var: impl Fn(&str) -> Option<String>) -> RemoteResult<()> {
         self.network.apply_vars(&var)?;
         if let Some(id) = var("INCHWORM_SERVER_ID") {
@@ -150,6 +164,9 @@ impl ServerConfig {
         }
         if let Some(e) = number("INCHWORM_MAX_ENVS")? {
             self.limits.max_envs_per_server = e as usize;
+        }
+        if let Some(b) = number("INCHWORM_INLINE_BUDGET_MS")? {
+            self.limits.inline_budget_ms = b;
         }
         Ok(())
     }
@@ -208,6 +225,14 @@ mod tests {
         let mut c = ServerConfig::default();
         c.limits.request_timeout_s = f64::NAN;
         assert!(c.check().unwrap_err().to_string().contains("request_timeout_s"));
+        let mut c = ServerConfig::default();
+        c.network.listen = Some(vec!["tcp/127.0.0.1:0".into()]);
+        assert!(c.check().unwrap_err().to_string().contains("port 0"));
+        let mut c = ServerConfig::default();
+        c.limits.inline_budget_ms = -1.0;
+        assert!(c.check().unwrap_err().to_string().contains("inline_budget_ms"));
+        c.limits.inline_budget_ms = 0.0;
+        c.check().unwrap();
         let mut c = ServerConfig::default();
         c.network.listen = Some(vec!["tcp/127.0.0.1:0".into()]);
         assert!(c.check().unwrap_err().to_string().contains("port 0"));

@@ -1,15 +1,10 @@
-//! One group of environments: a native vector env owned by one client, run by its own thread
-//! (an actor), which takes the group's requests in order from a bounded queue and answers each
-//! one. A request that waited past the request timeout is answered with a timeout error
-//! unprocessed (its client has given up); a closed group answers what is still queued with
-//! the reason it closed.
+//! One group of environments: a native vector env owned by one client, and the answer to each
+//! of its requests (who runs them, and when, is the group's [`crate::mailbox`]).
 
 use crate::errors::wire_error;
 use inchworm::rl::{AutoresetMode, Batch, VecEnv};
 use inchworm_wire::{ErrorCode, GroupInfo, Header, Outcomes, Reply, Request, StepReply, WireError, WireResult};
 use std::sync::atomic::{AtomicU64, AtomicU8, Ordering};
-use std::sync::mpsc::Receiver;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 use zenoh::query::Query;
 
@@ -177,33 +172,9 @@ impl Group {
         &self.info
     }
 
-    /// Runs the group's thread until its queue closes.
-    pub fn serve(mut self, shared: Arc<GroupShared>, jobs: Receiver<Job>, request_timeout: Duration) {
-        for job in jobs {
-            let reason = shared.close_reason();
-            let result = if reason != CloseReason::Open {
-                Err(reason.error(shared.id))
-            } else if job.arrived.elapsed() > request_timeout {
-                Err(WireError::general(
-                    ErrorCode::Timeout,
-                    format!(
-                        "the request waited {:.1} s for its turn (limit {:.1} s)",
-                        job.arrived.elapsed().as_secs_f64(),
-                        request_timeout.as_secs_f64()
-                    ),
-                ))
-            } else {
-                shared.touch();
-                self.handle_guarded(&shared, &job.header, &job.request)
-            };
-            answer(&job.query, &job.header, result);
-        }
-        tracing::info!(group = shared.id, reason = ?shared.close_reason(), "group closed");
-    }
-
     /// [`Group::handle`], with a panic inside the simulator turned into an internal error
     /// (and the group closed) instead of a silent end of the group's thread.
-    fn handle_guarded(&mut self, shared: &GroupShared, header: &Header, request: &Request) -> WireResult<Reply> {
+    pub fn handle_guarded(&mut self, shared: &GroupShared, header: &Header, request: &Request) -> WireResult<Reply> {
         let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| self.handle(header, request)));
         outcome.unwrap_or_else(|panic| {
             let what =

@@ -10,7 +10,9 @@ pub mod catalog;
 pub mod config;
 pub mod errors;
 pub mod group;
+pub mod mailbox;
 pub mod server;
+pub mod timing;
 
 pub use config::{Limits, LimitsExt, ServerConfig};
 pub use server::Server;

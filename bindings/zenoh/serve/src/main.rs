@@ -52,6 +52,10 @@ struct Args {
     /// Most environments over all groups.
     #[arg(long)]
     max_envs: Option<usize>,
+    /// Run a step of an idle group in the network callback if its last step took at most
+    /// this long (ms; 0: hand every request to the group's thread).
+    #[arg(long)]
+    inline_budget_ms: Option<f64>,
     /// Log filter (tracing's EnvFilter syntax), e.g. info or inchworm_serve=debug.
     #[arg(long)]
     log: Option<String>,
@@ -87,6 +91,7 @@ fn configure(args: &Args) -> RemoteResult<ServerConfig> {
     l.request_timeout_s = args.request_timeout_s.unwrap_or(l.request_timeout_s);
     l.max_groups_per_client = args.max_groups_per_client.unwrap_or(l.max_groups_per_client);
     l.max_envs_per_server = args.max_envs.unwrap_or(l.max_envs_per_server);
+    l.inline_budget_ms = args.inline_budget_ms.unwrap_or(l.inline_budget_ms);
     config.check()?;
     Ok(config)
 }

@@ -1,13 +1,16 @@
 //! The server: one Zenoh session with a queryable over `inchworm/v1/<id>/**`, a liveliness
-//! token, and a liveliness subscriber on the clients' tokens. The queryable's callback never
-//! does physics: it decodes, checks ownership and hands the request to the group's thread (or,
-//! for `make`, to the control thread), answering malformed requests at once with a typed
-//! error. The control thread makes groups and reaps those of vanished or idle clients.
+//! token, and a liveliness subscriber on the clients' tokens. The queryable's callback
+//! decodes, checks ownership and gives the request to the group's mailbox, which runs a cheap
+//! step of an idle group at once and queues everything else for the group's thread (see
+//! [`crate::mailbox`]); `make` goes to the control thread; malformed requests are answered at
+//! once with a typed error. The control thread makes groups and reaps those of vanished or
+//! idle clients.
 
 use crate::catalog;
 use crate::config::{Limits, LimitsExt, ServerConfig};
 use crate::errors::wire_error;
 use crate::group::{answer, CloseReason, Group, GroupShared, Job};
+use crate::mailbox::{lock, Mailbox, Schedule};
 use inchworm::rl::{AutoresetMode, EnvConfig, TaskKind, VecEnv};
 use inchworm_wire::{
     decode_request, BoxSpec, ErrorCode, GroupInfo, Kind, Reply, Request, ServerSpec, WireError, WireResult,
@@ -15,8 +18,8 @@ use inchworm_wire::{
 use inchworm_zenoh::{keys, RemoteError, RemoteResult, Side};
 use std::collections::{HashMap, HashSet};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{self, Receiver, Sender, SyncSender, TrySendError};
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::mpsc::{self, Receiver, Sender};
+use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 use zenoh::liveliness::LivelinessToken;
@@ -31,7 +34,7 @@ const REAP_PERIOD: Duration = Duration::from_millis(250);
 /// A group as the server holds it.
 struct Entry {
     shared: Arc<GroupShared>,
-    jobs: SyncSender<Job>,
+    mailbox: Arc<Mailbox>,
     thread: JoinHandle<()>,
 }
 
@@ -59,16 +62,15 @@ struct Inner {
     control: Sender<Control>,
 }
 
-/// Locks a mutex, recovering the data if a thread panicked while holding it.
-fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
-    m.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
-}
-
 impl Inner {
     fn on_query(&self, query: Query) {
         let arrived = Instant::now();
-        let payload = query.payload().map(|p| p.to_bytes().into_owned()).unwrap_or_default();
-        let (header, request) = match decode_request(&payload, self.limits.max_frame_bytes) {
+        // Decoded in place (a contiguous payload is borrowed, not copied).
+        let decoded = match query.payload() {
+            Some(payload) => decode_request(&payload.to_bytes(), self.limits.max_frame_bytes),
+            None => decode_request(&[], self.limits.max_frame_bytes),
+        };
+        let (header, request) = match decoded {
             Ok(decoded) => decoded,
             Err(rejected) => return answer(&query, &rejected.header, Err(rejected.error)),
         };
@@ -106,7 +108,7 @@ impl Inner {
                 }
             }
             Kind::Close => {
-                let result = self.queue_of(job.header.group_id, job.header.client_id).map(|_| {
+                let result = self.mailbox_of(job.header.group_id, job.header.client_id).map(|_| {
                     self.remove(job.header.group_id, CloseReason::Closed);
                     Reply::Closed
                 });
@@ -116,8 +118,8 @@ impl Inner {
         }
     }
 
-    /// The queue of `group`, which must exist and belong to `client`.
-    fn queue_of(&self, group: u64, client: u64) -> WireResult<SyncSender<Job>> {
+    /// The mailbox of `group`, which must exist and belong to `client`.
+    fn mailbox_of(&self, group: u64, client: u64) -> WireResult<Arc<Mailbox>> {
         let groups = lock(&self.groups);
         let entry = groups.get(&group).ok_or_else(|| self.unknown_group(group))?;
         if entry.shared.owner != client {
@@ -127,7 +129,7 @@ impl Inner {
                 format!("group {group} belongs to another client"),
             ));
         }
-        Ok(entry.jobs.clone())
+        Ok(entry.mailbox.clone())
     }
 
     fn unknown_group(&self, group: u64) -> WireError {
@@ -141,34 +143,20 @@ impl Inner {
         )
     }
 
-    /// Queues a group operation for its group's thread.
+    /// Gives a group operation to its group's mailbox (which runs or queues it).
     fn dispatch(&self, job: Job) {
-        let (group, client) = (job.header.group_id, job.header.client_id);
-        let refused = match self.queue_of(group, client) {
-            Err(e) => Some((job, e)),
-            Ok(tx) => match tx.try_send(job) {
-                Ok(()) => None,
-                Err(TrySendError::Full(job)) => {
-                    let e = WireError::general(
-                        ErrorCode::Busy,
-                        format!("group {group} has {} requests queued", self.limits.queue_per_group),
-                    );
-                    Some((job, e))
-                }
-                Err(TrySendError::Disconnected(job)) => Some((job, self.unknown_group(group))),
-            },
-        };
-        if let Some((job, e)) = refused {
-            answer(&job.query, &job.header, Err(e));
+        match self.mailbox_of(job.header.group_id, job.header.client_id) {
+            Ok(mailbox) => mailbox.submit(job),
+            Err(e) => answer(&job.query, &job.header, Err(e)),
         }
     }
 
     /// Removes a group; its thread answers what is queued with `reason`'s error and ends.
     fn remove(&self, group: u64, reason: CloseReason) {
         let entry = lock(&self.groups).remove(&group);
-        if let Some(Entry { shared, jobs, thread }) = entry {
+        if let Some(Entry { shared, mailbox, thread }) = entry {
             shared.close(reason);
-            drop(jobs);
+            mailbox.close();
             tracing::info!(group, owner = format!("{:016x}", shared.owner), ?reason, "group removed");
             lock(&self.retired).push(thread);
         }
@@ -241,15 +229,24 @@ fn make(inner: &Inner, job: &Job) -> WireResult<Reply> {
     };
     let group = Group::new(venv, info.clone(), m.seed);
     let shared = Arc::new(GroupShared::new(id, owner, n));
-    let (jobs, queue) = mpsc::sync_channel(inner.limits.queue_per_group);
-    let (thread_shared, timeout) = (shared.clone(), inner.limits.request_timeout());
+    let mailbox = Arc::new(Mailbox::new(group, shared.clone(), schedule(&inner.limits)));
+    let served = mailbox.clone();
     let thread = std::thread::Builder::new()
         .name(format!("group-{id:x}"))
-        .spawn(move || group.serve(thread_shared, queue, timeout))
+        .spawn(move || served.serve())
         .map_err(|e| WireError::general(ErrorCode::Internal, format!("cannot start the group's thread: {e}")))?;
-    groups.insert(id, Entry { shared, jobs, thread });
+    groups.insert(id, Entry { shared, mailbox, thread });
     tracing::info!(group = id, owner = format!("{owner:016x}"), task = kind.name(), num_envs = n, "group made");
     Ok(Reply::Made(Box::new(info)))
+}
+
+/// How the mailboxes of groups schedule under `limits`.
+fn schedule(limits: &Limits) -> Schedule {
+    Schedule {
+        capacity: limits.queue_per_group,
+        request_timeout: limits.request_timeout(),
+        inline_budget: limits.inline_budget(),
+    }
 }
 
 fn check_limits(inner: &Inner, owner: u64, n: usize) -> WireResult<()> {

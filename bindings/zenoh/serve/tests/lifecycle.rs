@@ -196,7 +196,14 @@ fn requests_time_out_on_both_sides() {
     let mut request = make_request("RoofCrawl", 16, "NextStep", Some(1));
     request.options = serde_json::json!({"substeps": 64});
     let g = std::sync::Arc::new(c.make("slow", &request).unwrap());
-    g.reset(None, None).unwrap();
+    // The reset too waits for the group's thread, and on a loaded machine waking it can take
+    // longer than the 2 ms: try again (the steps' timeouts are what this checks).
+    let mut resets = 0;
+    while let Err(e) = g.reset(None, None) {
+        assert_eq!(e.code(), Some(ErrorCode::Timeout), "{e}");
+        resets += 1;
+        assert!(resets < 100, "100 resets timed out");
+    }
     let threads: Vec<_> = (0..6)
         .map(|k| {
             let g = g.clone();

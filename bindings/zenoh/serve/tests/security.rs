@@ -178,7 +178,8 @@ fn refused_clients_do_not_disturb_an_admitted_ones_group() {
 /// refuses a client without credentials, with a wrong password, without the CA or over plain
 /// TCP; with `check_group_survives`, the trainer's group must still step afterwards.
 fn secured_server_admits_only_who_it_should(check_group_survives: bool) {
-    let dir = std::env::temp_dir().join(format!("inchworm-tls-{}", std::process::id()));
+    // One directory per test: the two tests run at once and each writes its certificates.
+    let dir = std::env::temp_dir().join(format!("inchworm-tls-{}-{check_group_survives}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     certificates(&dir);
     let port = free_port();

@@ -78,7 +78,7 @@ fn call(
     request: &Request,
     timeout: Duration,
 ) -> RemoteResult<Reply> {
-    let key = querier.key_expr().to_string();
+    let key = || querier.key_expr().to_string();
     let kind = request.kind();
     let start = Instant::now();
     let replies = querier
@@ -86,18 +86,18 @@ fn call(
         .payload(request.encode(&header))
         .encoding(Encoding::APPLICATION_OCTET_STREAM)
         .wait()
-        .map_err(|e| RemoteError::transport(&key, format!("cannot send the query: {e}")))?;
+        .map_err(|e| RemoteError::transport(key(), format!("cannot send the query: {e}")))?;
     let reply = match replies.recv() {
         Ok(reply) => reply,
         Err(_) if start.elapsed() + Duration::from_millis(50) >= timeout => {
             return Err(RemoteError::Timeout {
-                what: format!("{} reply on {key}", kind.name()),
+                what: format!("{} reply on {}", kind.name(), key()),
                 seconds: timeout.as_secs_f64(),
             })
         }
         Err(_) => {
             return Err(RemoteError::transport(
-                &key,
+                key(),
                 "no inchworm server answered: it is not running, not reachable, or refused this client",
             ))
         }
@@ -108,14 +108,14 @@ fn call(
     };
     if reply.result().is_err() && bytes.as_ref() == b"Timeout" {
         return Err(RemoteError::Timeout {
-            what: format!("{} reply on {key}", kind.name()),
+            what: format!("{} reply on {}", kind.name(), key()),
             seconds: timeout.as_secs_f64(),
         });
     }
     match decode_reply(&bytes, kind, header.request_id, DEFAULT_MAX_FRAME) {
         Ok(Ok(reply)) => Ok(reply),
         Ok(Err(error)) => Err(RemoteError::Server { server: server.to_string(), error }),
-        Err(garbled) => Err(RemoteError::transport(&key, format!("garbled reply: {garbled}"))),
+        Err(garbled) => Err(RemoteError::transport(key(), format!("garbled reply: {garbled}"))),
     }
 }
 

@@ -67,6 +67,10 @@ pub struct LimitsSpec {
     /// them only if the token has not come back (s): Zenoh re-establishes a dropped link
     /// within milliseconds, and a client is not dead because its link flapped.
     pub reconnect_grace_s: f64,
+    /// A step that reaches an idle group whose last step took at most this long is run and
+    /// answered in the network callback that brought it, without a hand-over to the group's
+    /// thread (ms; 0: every request goes through the group's thread).
+    pub inline_budget_ms: f64,
 }
 
 impl Default for LimitsSpec {
@@ -81,6 +85,7 @@ impl Default for LimitsSpec {
             queue_per_group: 8,
             owner_grace_s: 10.0,
             reconnect_grace_s: 2.0,
+            inline_budget_ms: 2.0,
         }
     }
 }

@@ -45,10 +45,7 @@ impl ServerProcess {
     }
 
     /// Spawns `cmd` (an `inchworm-serve` command line) and waits for `ready`.
-    pub fn spawn(mut cmd: Command, endpoint: &str, id: &str) -> ServerProcess {
-        for var in ["INCHWORM_LISTEN", "INCHWORM_CONNECT", "INCHWORM_MODE", "INCHWORM_CONFIG", "INCHWORM_SERVER_ID"] {
-            cmd.env_remove(var);
-        }
+    pub fn spawn(cmd: Command, endpoint: &str, id: &str) -> ServerProcess {
         // INCHWORM_TEST_LOG_DIR=dir keeps every server's log (dir/<id>-<pid>.log) for debugging.
         let log = match std::env::var_os("INCHWORM_TEST_LOG_DIR") {
             Some(dir) => Stdio::from(
@@ -57,6 +54,22 @@ impl ServerProcess {
             ),
             None => Stdio::null(),
         };
+        Self::spawn_logging(cmd, endpoint, id, log)
+    }
+
+    /// Starts a server like [`ServerProcess::start`] whose log (stderr) goes to `log`.
+    pub fn start_logging(id: &str, extra: &[&str], log: &std::path::Path) -> ServerProcess {
+        let endpoint = format!("tcp/127.0.0.1:{}", free_port());
+        let mut cmd = Command::new(SERVE);
+        cmd.args(["--listen", &endpoint, "--id", id]).args(extra);
+        Self::spawn_logging(cmd, &endpoint, id, Stdio::from(std::fs::File::create(log).unwrap()))
+    }
+
+    /// Spawns `cmd` with its stderr to `log` and waits for `ready`.
+    fn spawn_logging(mut cmd: Command, endpoint: &str, id: &str, log: Stdio) -> ServerProcess {
+        for var in ["INCHWORM_LISTEN", "INCHWORM_CONNECT", "INCHWORM_MODE", "INCHWORM_CONFIG", "INCHWORM_SERVER_ID"] {
+            cmd.env_remove(var);
+        }
         let mut child = cmd.stdout(Stdio::piped()).stderr(log).spawn().expect("inchworm-serve starts");
         let line = read_line(&mut child, Duration::from_secs(60));
         assert_eq!(line.trim(), format!("ready {endpoint}"), "the server's first line");
