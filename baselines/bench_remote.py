@@ -59,6 +59,7 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--substeps", type=int, default=8, help="RoofCrawl sub-steps per phase (default 8, the task's)")
     p.add_argument("--clients", type=int, default=32, help="concurrent clients of the crowd row (default 32; 0 skips it)")
     p.add_argument("--no-rust", action="store_true", help="skip the Rust client's rows")
+    p.add_argument("--rust-bench", type=Path, help="a built Rust bench executable (default: cargo bench builds and runs it)")
     p.add_argument("--inline-budget-ms", type=float, help="the server's inline budget (default: the server's; 0: every step through the group's thread)")
     p.add_argument("--markdown", action="store_true", help="print a README-ready markdown table")
     p.add_argument("--json", type=Path, help="also write every row as JSON here")
@@ -217,8 +218,8 @@ def crowd_row(a: argparse.Namespace, endpoint: str, server_id: str) -> dict:
 
 
 def rust_rows(a: argparse.Namespace, endpoint: str, server_id: str, floor_ep: str) -> list[dict]:
-    cmd = ["cargo", "bench", "--quiet", "-p", "inchworm-serve", "--bench", "remote", "--", "--server", endpoint, "--server-id", server_id,
-           "--floor", floor_ep, "--ns", ",".join(map(str, a.ns)), "--seconds", str(a.seconds), "--substeps", str(a.substeps)]  # fmt: skip
+    args = ["--server", endpoint, "--server-id", server_id, "--floor", floor_ep, "--ns", ",".join(map(str, a.ns)), "--seconds", str(a.seconds), "--substeps", str(a.substeps)]
+    cmd = [str(a.rust_bench), *args] if a.rust_bench else ["cargo", "bench", "--quiet", "-p", "inchworm-serve", "--bench", "remote", "--", *args]
     out = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     if out.returncode != 0:
         sys.exit(f"bench_remote: {shlex.join(cmd)} failed:\n{out.stderr[-2000:]}")
