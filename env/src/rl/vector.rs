@@ -194,7 +194,7 @@ impl VecEnv {
             Ok(())
         };
         let items = self.envs.iter_mut().zip(self.slots.iter_mut()).zip(obs.chunks_mut(d)).enumerate();
-        let results: Vec<Result<()>> = run(&self.pool, || items.par_bridge_ordered(work));
+        let results: Vec<Result<()>> = map_in_order(&self.pool, items, work);
         results.into_iter().collect()
     }
 
@@ -235,7 +235,7 @@ impl VecEnv {
             let row = Row { obs, final_obs, action, reward, terminated, truncated };
             step_one(env, slot, row, (mode, limit))
         };
-        let results: Vec<Result<()>> = run(&self.pool, || items.par_bridge_ordered(work));
+        let results: Vec<Result<()>> = map_in_order(&self.pool, items, work);
         results.into_iter().collect()
     }
 
@@ -313,16 +313,18 @@ fn run<T: Send>(pool: &Option<rayon::ThreadPool>, f: impl FnOnce() -> T + Send) 
     }
 }
 
-/// Ordered parallel map over an enumerated zip of mutable items.
-trait ParBridgeOrdered: Iterator + Sized
+/// Maps `f` over `items` in order: on the calling thread for a single environment (a pool
+/// would only add a hand-off to a worker and its wake-up, which a remote step pays after every
+/// round trip), else in parallel on `pool` (or the global pool).
+fn map_in_order<I, R>(pool: &Option<rayon::ThreadPool>, items: I, f: impl Fn(I::Item) -> R + Sync + Send) -> Vec<R>
 where
-    Self::Item: Send,
+    I: Iterator,
+    I::Item: Send,
+    R: Send,
 {
-    /// Maps `f` over the items in parallel, collecting results in order.
-    fn par_bridge_ordered<R: Send>(self, f: impl Fn(Self::Item) -> R + Sync + Send) -> Vec<R> {
-        let items: Vec<Self::Item> = self.collect();
-        items.into_par_iter().with_min_len(1).map(f).collect()
+    let items: Vec<I::Item> = items.collect();
+    if items.len() <= 1 {
+        return items.into_iter().map(f).collect();
     }
+    run(pool, || items.into_par_iter().with_min_len(1).map(f).collect())
 }
-
-impl<I: Iterator + Sized> ParBridgeOrdered for I where I::Item: Send {}
