@@ -3,7 +3,8 @@
 //! `random` (uniform random actions, as PPO's exploration), `repeat` (the tallest forward arch
 //! every step, as a converged policy), `batch16` (16 environments stepped in turn on one
 //! thread with random actions: the vector env's cache pressure without its thread pool).
-//! Prints µs per env-step and the simulator's solves and factorisations per env-step.
+//! Prints µs per env-step and the simulator's solves, factorisations and exact (elastica)
+//! solves per env-step.
 //!
 //! `valgrind --tool=callgrind target/release/examples/step_profile random 200`
 use inchworm::math::Rng;
@@ -43,15 +44,20 @@ fn main() {
         }
     }
     let us = start.elapsed().as_secs_f64() * 1e6 / done as f64;
-    let (mut solves, mut factorizations) = (0u64, 0u64);
+    let (mut solves, mut factorizations, mut exact, mut fallbacks) = (0u64, 0u64, 0u64, 0u64);
     for (t, b) in tasks.iter().zip(&before) {
         let c = t.crawler().counters();
         solves += c.solves - b.solves;
         factorizations += c.factorizations - b.factorizations;
+        exact += c.exact_solves - b.exact_solves;
+        fallbacks += c.exact_fallbacks - b.exact_fallbacks;
     }
+    let per_step = |n: u64| n as f64 / done as f64;
     println!(
-        "{workload}: {us:.1} µs per env-step; per step {:.1} solves, {:.1} factorisations",
-        solves as f64 / done as f64,
-        factorizations as f64 / done as f64
+        "{workload}: {us:.1} µs per env-step; per step {:.1} solves, {:.1} factorisations, {:.1} exact solves \
+         ({fallbacks} fell back to small-slope in all)",
+        per_step(solves),
+        per_step(factorizations),
+        per_step(exact)
     );
 }

@@ -6,7 +6,7 @@ use inchworm::elastica::{solve_elastica, ElasticaOptions};
 use inchworm::math::Rng;
 use inchworm::rl::{Env, EnvConfig, TaskKind};
 use inchworm::robot::Robot;
-use inchworm::sim::{CrawlOptions, Crawler, Fidelity, Gait, AUTO_SLOPE_THRESHOLD};
+use inchworm::sim::{CrawlOptions, Crawler, Fidelity, Gait, AUTO_SLOPE_THRESHOLD, CRAWL_ELASTICA_SEGMENTS};
 
 /// The large arch a PPO policy found on Gait-v0 (issue 16): peak 8 cm, slope 0.75 rad.
 const LARGE_ARCH: [f64; 5] = [-950.0, -1500.0, -1430.0, -1290.0, -1380.0];
@@ -43,22 +43,31 @@ fn exact_crawl_reproduces_the_small_slope_displacement_on_the_papers_gaits() {
 }
 
 /// On the large arch the exact crawl's shapes are the elastica's own (solved from scratch at
-/// the same voltages), not the small-slope ones, which are millimetres off there.
+/// the same voltages and resolution, and micrometres from its default 300 elements), not the
+/// small-slope ones, which are millimetres off there.
 #[test]
 fn exact_crawl_shapes_on_a_large_arch_are_the_elasticas() {
     let robot = Robot::default_robot();
     let mut c = crawler(Fidelity::Exact);
+    let c_options = c.options().elastica;
+    assert_eq!(c_options.segments, CRAWL_ELASTICA_SEGMENTS);
     let gait = Gait::forward(&LARGE_ARCH).unwrap();
     let mut worst = (0.0f64, 0.0f64, 0.0f64);
     c.run_cycle_shapes(&gait, None, |rec, shape| {
         let exact = shape.exact.as_ref().expect("every shape of the exact crawl is exact");
         assert_eq!(rec.fidelity, Fidelity::Exact);
-        let own = solve_elastica(&robot.problem(&rec.voltages).unwrap(), &ElasticaOptions::default(), None).unwrap();
-        let mut off = 0.0f64;
+        let problem = robot.problem(&rec.voltages).unwrap();
+        let own = solve_elastica(&problem, &c_options, None).unwrap();
+        let fine = solve_elastica(&problem, &ElasticaOptions::default(), None).unwrap();
+        let (mut off, mut resolution) = (0.0f64, 0.0f64);
         for k in 0..=200 {
             let s = own.length() * k as f64 / 200.0;
             off = off.max((exact.height(s) - own.height(s)).abs()).max((exact.x_of(s) - own.x_of(s)).abs());
+            resolution = resolution.max((own.height(s) - fine.height(s)).hypot(own.x_of(s) - fine.x_of(s)));
         }
+        // The crawl's resolution against the elastica's default 300 elements (the same
+        // today): micrometres at most, far below the small-slope error.
+        assert!(resolution < 1e-5, "at {:?} V the crawl's resolution is {resolution} m off", rec.voltages);
         let small_off = (shape.small.peak().0 - own.peak().0).abs();
         if rec.max_slope > worst.0 {
             worst = (rec.max_slope, off, small_off);

@@ -73,7 +73,7 @@ pub use shape::{ElasticaShape, Reaction};
 /// stationary points (for queries on the curve outside this module: the exact clearance).
 pub(crate) use element::{hermite, hermite_slope, hermite_stationary};
 
-use crate::beam::ShapeProblem;
+use crate::beam::{Shape, ShapeProblem};
 use crate::error::{Error, Result};
 
 /// A rod held by nothing is in equilibrium when its point couples cancel to this fraction of
@@ -132,6 +132,19 @@ pub fn solve_elastica(
     options: &ElasticaOptions,
     warm: Option<&ElasticaShape>,
 ) -> Result<ElasticaShape> {
+    solve_elastica_seeded(problem, options, warm, None)
+}
+
+/// [`solve_elastica`] with the small-slope solution of the same `problem` at hand
+/// (`small_slope`, e.g. the crawl simulator's own shape): it seeds the contact set and checks
+/// the warm start's contacts instead of a small-slope solve of its own. `None`, or a shape
+/// that is not a converged exact solution, solves it afresh.
+pub fn solve_elastica_seeded(
+    problem: &ShapeProblem,
+    options: &ElasticaOptions,
+    warm: Option<&ElasticaShape>,
+    small_slope: Option<&Shape>,
+) -> Result<ElasticaShape> {
     options.validate()?;
     problem.validate()?;
     if problem.roof.is_some() {
@@ -154,5 +167,6 @@ pub fn solve_elastica(
             ));
         }
     }
-    solver::solve(problem, &mesh, gauge, options, warm, solver::ColdStart::SmallSlope)
+    let small_slope = small_slope.filter(|s| s.is_solved() && !s.stats().approximate);
+    solver::solve(problem, &mesh, gauge, options, (warm, small_slope), solver::ColdStart::SmallSlope)
 }

@@ -10,7 +10,7 @@ use super::ElasticaOptions;
 
 mod contacts;
 mod starts;
-use crate::beam::{ObstacleProfile, ShapeProblem};
+use crate::beam::{ObstacleProfile, Shape, ShapeProblem, ShapeSolver, SolverOptions};
 use crate::error::{Error, Result};
 
 /// Contact state of a node during the iteration.
@@ -43,7 +43,7 @@ const MIN_CURVATURE: f64 = 1e-3;
 const HANDOVER: f64 = 0.05;
 
 /// Contact sets remembered to detect a cycle of the active-set iteration.
-const CYCLE_MEMORY: usize = 12;
+const CYCLE_MEMORY: usize = 40;
 
 /// A cycle is looked for only once the Newton step is this small (relative): the shape has
 /// settled and only the contact set keeps changing.
@@ -144,13 +144,14 @@ fn plan(warm: bool, ground: bool, cold: ColdStart) -> Vec<Start> {
 }
 
 /// Solves `problem` on `mesh` (`gauge`: nothing but the gauge orients the rod), from `warm`
-/// if it is a usable start, else as `cold` says.
+/// if it is a usable start, else as `cold` says; `small`, the small-slope solution of
+/// `problem` if the caller has one (else it is solved here when a start needs it).
 pub(crate) fn solve(
     problem: &ShapeProblem,
     mesh: &Mesh,
     gauge: bool,
     opts: &ElasticaOptions,
-    warm: Option<&ElasticaShape>,
+    (warm, small): (Option<&ElasticaShape>, Option<&Shape>),
     cold: ColdStart,
 ) -> Result<ElasticaShape> {
     let ground = problem.ground.as_ref();
@@ -169,13 +170,21 @@ pub(crate) fn solve(
             && (w.length - length).abs() <= WARM_LENGTH_MATCH * length
             && !(ground.is_some() && w.status.iter().all(|st| *st == NodeStatus::Contact))
     });
+    // The small-slope shape checks a warm start's contacts and is the small-slope start;
+    // solved once, here, when the caller has none.
+    let needs_small = ground.is_some() && (warm.is_some() || cold == ColdStart::SmallSlope);
+    let own = match small {
+        None if needs_small => ShapeSolver::new(SolverOptions::default()).and_then(|mut s| s.solve(problem)).ok(),
+        _ => None,
+    };
+    let small = small.or(own.as_ref());
     // A start that fails (a singular first step, no convergence) hands over to the next,
     // more robust one; the iterations of every attempt are counted.
     let mut spent = 0;
     let mut failure = None;
     for start in plan(warm.is_some(), ground.is_some(), cold) {
         let mut sv = Solve::new(mesh, ground, gauge, opts, angles.clone());
-        if !sv.begin(start, warm, problem) {
+        if !sv.begin(start, warm, small) {
             continue;
         }
         let remaining = opts.max_iterations.saturating_sub(spent);
@@ -270,18 +279,19 @@ impl<'a> Solve<'a> {
         }
     }
 
-    /// Sets up the iterate of `start`; false when that start does not apply (a warm start
-    /// whose contacts are implausible, a small-slope solve that fails).
-    fn begin(&mut self, start: Start, warm: Option<&ElasticaShape>, problem: &ShapeProblem) -> bool {
+    /// Sets up the iterate of `start` (`small`: the small-slope solution, if solved); false
+    /// when that start does not apply (a warm start whose contacts are implausible, no
+    /// small-slope solution).
+    fn begin(&mut self, start: Start, warm: Option<&ElasticaShape>, small: Option<&Shape>) -> bool {
         match (start, warm) {
             (Start::Warm, Some(w)) => {
                 self.start_warm(w);
-                self.warm_contacts_plausible(problem)
+                self.warm_contacts_plausible(small)
             }
             (Start::Warm, None) => false,
             (Start::SmallSlope, _) => {
                 self.start_flat();
-                self.start_small_slope(problem)
+                small.is_some_and(|shape| self.start_small_slope(shape))
             }
             (Start::Flat, _) => {
                 self.start_flat();

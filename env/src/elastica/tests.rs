@@ -93,30 +93,31 @@ fn hermite_stationary_points_are_found() {
 
 #[test]
 fn banded_lu_solves_an_indefinite_system_with_zero_diagonal() {
-    let n = 23;
-    let (kl, ku) = (3, 2);
-    let mut a = BandLu::default();
-    a.reset(n, kl, ku);
-    for i in 0..n {
-        for j in i.saturating_sub(kl)..=(i + ku).min(n - 1) {
-            let v = if i == j {
-                if i % 3 == 1 {
-                    0.0
+    // Any bandwidths, and the elastica's (4, 4), which has its own factorisation.
+    for (n, kl, ku) in [(23, 3, 2), (23, 4, 4), (9, 4, 4)] {
+        let mut a = BandLu::default();
+        a.reset(n, kl, ku);
+        for i in 0..n {
+            for j in i.saturating_sub(kl)..=(i + ku).min(n - 1) {
+                let v = if i == j {
+                    if i % 3 == 1 {
+                        0.0
+                    } else {
+                        1.0 + i as f64 * 0.1
+                    }
                 } else {
-                    1.0 + i as f64 * 0.1
-                }
-            } else {
-                ((i * 7 + j * 3) % 5) as f64 - 2.0
-            };
-            a.add(i, j, v);
+                    ((i * 7 + j * 3) % 5) as f64 - 2.0
+                };
+                a.add(i, j, v);
+            }
         }
-    }
-    let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).cos()).collect();
-    let mut b: Vec<f64> = (0..n).map(|i| (0..n).map(|j| a.get(i, j) * x[j]).sum()).collect();
-    a.factor(1e-14).unwrap();
-    a.solve(&mut b);
-    for i in 0..n {
-        assert!((b[i] - x[i]).abs() < 1e-10, "{i}: {} vs {}", b[i], x[i]);
+        let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).cos()).collect();
+        let mut b: Vec<f64> = (0..n).map(|i| (0..n).map(|j| a.get(i, j) * x[j]).sum()).collect();
+        a.factor(1e-14).unwrap();
+        a.solve(&mut b);
+        for i in 0..n {
+            assert!((b[i] - x[i]).abs() < 1e-10, "({n}, {kl}, {ku}) {i}: {} vs {}", b[i], x[i]);
+        }
     }
     let mut s = BandLu::default();
     s.reset(2, 1, 1);
@@ -141,8 +142,8 @@ fn flat_start_with_penalty_phases_reaches_the_same_shapes() {
     ] {
         let p = robot.problem(&v).unwrap();
         let mesh = Mesh::build(&p, opts.segments).unwrap();
-        let a = solver::solve(&p, &mesh, false, &opts, None, solver::ColdStart::SmallSlope).unwrap();
-        let b = solver::solve(&p, &mesh, false, &opts, None, solver::ColdStart::Penalty).unwrap();
+        let a = solver::solve(&p, &mesh, false, &opts, (None, None), solver::ColdStart::SmallSlope).unwrap();
+        let b = solver::solve(&p, &mesh, false, &opts, (None, None), solver::ColdStart::Penalty).unwrap();
         let d = a.y().iter().zip(b.y()).fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
         assert!(d < 1e-10, "{v:?}: {d}");
         assert!(b.iterations() > a.iterations(), "{v:?}: {} vs {}", b.iterations(), a.iterations());

@@ -19,7 +19,7 @@ use super::anchoring::{anchor, move_atoms, switch_jump, Anchor, Atom, SAME_MOTIO
 use super::clearance::shape_clearance;
 use super::cycle_memory::{CycleMemory, Move, Slot, Stamp};
 use super::exact_clearance::exact_clearance;
-use super::fidelity::{solve_exact, CrawlShape, Fidelity};
+use super::fidelity::{solve_exact_or_fall_back, CrawlShape, Fidelity, CRAWL_ELASTICA_SEGMENTS};
 use super::gait::Gait;
 use super::roof::{Clearance, Roof, RoofLoss};
 use crate::beam::contact::ContactLoad;
@@ -59,7 +59,8 @@ pub struct CrawlOptions {
     pub solver: SolverOptions,
     /// Which shape model the crawl runs on (see [`Fidelity`]).
     pub fidelity: Fidelity,
-    /// Settings of the exact (elastica) solves.
+    /// Settings of the exact (elastica) solves ([`CRAWL_ELASTICA_SEGMENTS`] elements by
+    /// default).
     pub elastica: ElasticaOptions,
 }
 
@@ -70,7 +71,7 @@ impl Default for CrawlOptions {
             tie: 0.05,
             solver: SolverOptions::default(),
             fidelity: Fidelity::default(),
-            elastica: ElasticaOptions::default(),
+            elastica: ElasticaOptions { segments: CRAWL_ELASTICA_SEGMENTS, ..ElasticaOptions::default() },
         }
     }
 }
@@ -166,8 +167,7 @@ impl Crawler {
         self.effects.build(&self.robot, &v, &mut self.problem)?;
         self.path.solver_mut().solve_cold_into(&self.problem, &mut self.shape.small)?;
         self.shape.exact = if self.options.fidelity.solves_exactly(self.shape.small.max_slope()) {
-            self.counters.exact_solves += 1;
-            Some(solve_exact(&self.problem, &self.options.elastica, None)?)
+            self.count_exact(solve_exact_or_fall_back(&self.problem, &self.options.elastica, None, &self.shape.small)?)
         } else {
             None
         };
@@ -463,8 +463,8 @@ impl Crawler {
         let small_slope = out.small.max_slope();
         out.exact = if self.options.fidelity.solves_exactly(small_slope) {
             let warm = cached.and_then(|(_, s)| s.exact.as_ref()).or(self.shape.exact.as_ref());
-            self.counters.exact_solves += 1;
-            Some(solve_exact(&self.problem, &self.options.elastica, warm)?)
+            let solved = solve_exact_or_fall_back(&self.problem, &self.options.elastica, warm, &out.small)?;
+            self.count_exact(solved)
         } else {
             None
         };
@@ -482,21 +482,13 @@ impl Crawler {
     /// an exact shape (a crossing of the `auto` threshold) is anchored on the exact model,
     /// with the missing end's exact counterpart solved for it.
     fn anchor_move(&mut self, new: &CrawlShape, new_voltages: &[f64]) -> Result<(Anchor, Option<f64>)> {
-        let counterpart: Option<ElasticaShape> = match (&self.shape.exact, &new.exact) {
-            (None, Some(end)) => {
-                let start_voltages = self.voltages.clone();
-                Some(self.exact_counterpart(&start_voltages, end)?)
-            }
-            (Some(start), None) => {
-                let start = start.clone();
-                Some(self.exact_counterpart(new_voltages, &start)?)
-            }
-            _ => None,
-        };
+        let counterpart = self.exact_counterpart(new, new_voltages)?;
         let pair: (&dyn super::fidelity::Geometry, &dyn super::fidelity::Geometry) =
             match (&self.shape.exact, &new.exact, &counterpart) {
                 (None, Some(end), Some(start)) => (start, end),
                 (Some(start), None, Some(end)) => (start, end),
+                // A counterpart with no exact equilibrium: the move is anchored small-slope.
+                (None, Some(_), None) | (Some(_), None, None) => (&self.shape.small, &new.small),
                 _ => (self.shape.geometry(), new.geometry()),
             };
         let old_atoms = move_atoms(pair, &self.robot.friction, &mut self.loads, &mut self.atoms);
@@ -504,11 +496,25 @@ impl Crawler {
         Ok((anchor(&mut self.atoms, self.options.tie, SAME_MOTION), switch))
     }
 
-    /// The exact shape at `voltages`, warm from `near` (the other end of a hand-over move).
-    fn exact_counterpart(&mut self, voltages: &[f64], near: &ElasticaShape) -> Result<ElasticaShape> {
+    /// The exact counterpart of the end of a hand-over move that has none (a move between a
+    /// small-slope and an exact shape), warm from the other end; `None` unless the move is one,
+    /// or when that end has no exact equilibrium (then the move is anchored small-slope).
+    fn exact_counterpart(&mut self, new: &CrawlShape, new_voltages: &[f64]) -> Result<Option<ElasticaShape>> {
+        let (voltages, small, near) = match (&self.shape.exact, &new.exact) {
+            (None, Some(end)) => (&self.voltages[..], &self.shape.small, end),
+            (Some(start), None) => (new_voltages, &new.small, start),
+            _ => return Ok(None),
+        };
         self.effects.build(&self.robot, voltages, &mut self.other_problem)?;
+        let solved = solve_exact_or_fall_back(&self.other_problem, &self.options.elastica, Some(near), small)?;
+        Ok(self.count_exact(solved))
+    }
+
+    /// Counts an exact solve, and a fall-back to the small-slope shape when it found none.
+    fn count_exact(&mut self, solved: Option<ElasticaShape>) -> Option<ElasticaShape> {
         self.counters.exact_solves += 1;
-        solve_exact(&self.other_problem, &self.options.elastica, Some(near))
+        self.counters.exact_fallbacks += u64::from(solved.is_none());
+        solved
     }
 }
 

@@ -16,7 +16,7 @@
 
 use crate::beam::contact::ContactLoad;
 use crate::beam::{Shape, ShapeProblem, Side};
-use crate::elastica::{solve_elastica, ElasticaOptions, ElasticaShape};
+use crate::elastica::{solve_elastica_seeded, ElasticaOptions, ElasticaShape};
 use crate::error::{Error, Result};
 use crate::plant::Profile;
 
@@ -25,6 +25,14 @@ use crate::plant::Profile;
 /// "Fidelity at large slopes") for a tolerance of 0.1 mm shape RMS: of 1 020 shapes, those
 /// below 0.12 rad are off by at most 0.06 mm RMS (0.09 mm max); from 0.13 rad on, 0.15 mm.
 pub const AUTO_SLOPE_THRESHOLD: f64 = 0.12;
+
+/// Elements of the crawl's exact (elastica) shapes: the elastica's default. 150 were measured
+/// (`cargo run --release -p inchworm --example fidelity_cost -- 30 100`: against 300, points a
+/// median 1.7 µm apart, at most 37 µm, displacement per cycle within 12 µm) and would halve
+/// the cost, but the paper's gaits then crawl 2.4 µm per cycle apart from the small-slope
+/// model and warm and cold solves of the large arch 12 µm apart (README "Fidelity at large
+/// slopes").
+pub const CRAWL_ELASTICA_SEGMENTS: usize = 300;
 
 /// Which shape model the crawl simulator solves.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -208,15 +216,38 @@ impl Profile for ElasticaShape {
 }
 
 /// Solves the exact shape of `problem` from `warm` (a nearby exact shape), retrying from the
-/// small-slope start when the warm start does not converge.
+/// small-slope start when the warm start does not converge; `small` is the small-slope
+/// solution of `problem` (the simulator's own), which seeds the contacts.
 pub(crate) fn solve_exact(
     problem: &ShapeProblem,
     options: &ElasticaOptions,
     warm: Option<&ElasticaShape>,
+    small: &Shape,
 ) -> Result<ElasticaShape> {
-    match solve_elastica(problem, options, warm) {
-        Err(_) if warm.is_some() => solve_elastica(problem, options, None),
+    match solve_elastica_seeded(problem, options, warm, Some(small)) {
+        Err(_) if warm.is_some() => solve_elastica_seeded(problem, options, None, Some(small)),
         solved => solved,
+    }
+}
+
+/// [`solve_exact`], or `None` where the elastica has no equilibrium it can settle on (an
+/// [`Error::NonConvergence`] or [`Error::NoEquilibrium`]: e.g. a rod curled so far that it
+/// would balance on one tip, an unstable equilibrium). The crawl then keeps the small-slope
+/// shape for that solve, flagged: its reported fidelity is `small_slope` whatever its slope,
+/// and [`crate::sim::CrawlCounters::exact_fallbacks`] counts it. Other errors are returned.
+pub(crate) fn solve_exact_or_fall_back(
+    problem: &ShapeProblem,
+    options: &ElasticaOptions,
+    warm: Option<&ElasticaShape>,
+    small: &Shape,
+) -> Result<Option<ElasticaShape>> {
+    match solve_exact(problem, options, warm, small) {
+        Ok(shape) => Ok(Some(shape)),
+        Err(e @ (Error::NonConvergence(_) | Error::NoEquilibrium(_))) => {
+            tracing::warn!(error = %e, "no exact shape: this solve keeps the small-slope one");
+            Ok(None)
+        }
+        Err(e) => Err(e),
     }
 }
 

@@ -17,7 +17,7 @@ pub use clearance::shape_clearance;
 pub use course::{Course, CourseSpec, RoofFamily};
 pub use crawl::{CrawlCounters, CrawlOptions, Crawler, CrawlerState, CycleReport, PhaseReport, StepRecord};
 pub use exact_clearance::exact_clearance;
-pub use fidelity::{CrawlShape, Fidelity, AUTO_SLOPE_THRESHOLD};
+pub use fidelity::{CrawlShape, Fidelity, AUTO_SLOPE_THRESHOLD, CRAWL_ELASTICA_SEGMENTS};
 pub use gait::{forward_states, Gait};
 pub use roof::{
     Clearance, OpenSpec, PiecewiseSpec, Roof, RoofFile, RoofLoss, RoofSpec, SinusoidalSpec, SlantedSpec, StepSpec,

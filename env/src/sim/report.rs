@@ -106,4 +106,7 @@ pub struct CrawlCounters {
     pub samples: u64,
     /// Exact (elastica) shapes solved, hand-over counterparts included.
     pub exact_solves: u64,
+    /// Exact solves that found no equilibrium, so that the crawl kept the small-slope shape
+    /// (see [`crate::sim::Fidelity`]; the shape reports fidelity `small_slope`).
+    pub exact_fallbacks: u64,
 }

@@ -157,7 +157,7 @@ impl Solve<'_> {
                         self.state.vertex[j] = None;
                     }
                 },
-                Node::Free => {
+                Node::Free if self.may_dip_below_ground(j) => {
                     if let Some((d, gap)) = self.vertex_of(j) {
                         let (hl, hr) = (m.elements[j - 1].h, m.elements[j].h);
                         if gap < -self.gap_tol && d <= 0.5 * hr && d >= -0.5 * hl && isolated(&self.nodes, j) {
@@ -169,6 +169,20 @@ impl Solve<'_> {
                 _ => {}
             }
         }
+    }
+
+    /// Whether the rod within half a segment of interior node `j` can reach the ground: a
+    /// point at arc distance `d` lies at most `|d|` below the node, the ground line through
+    /// it at most `|d| |tan φ|` above, so a node higher than `h (1 + |tan φ|)` has no tangent
+    /// point in reach (the exact test, [`Solve::vertex_of`], is skipped for it).
+    fn may_dip_below_ground(&self, j: usize) -> bool {
+        let m = self.mesh;
+        if j == 0 || j + 1 >= m.nodes() {
+            return false;
+        }
+        let (h, phi) = (m.elements[j - 1].h.max(m.elements[j].h), self.at.angle[j]);
+        let gap = self.state.y[j] - self.at.height[j];
+        gap <= h || (phi != 0.0 && gap <= h * (1.0 + phi.tan().abs()))
     }
 
     /// The tangent point of node `j`, `d` from it along the rod: handed to the neighbour

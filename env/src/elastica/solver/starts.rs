@@ -9,7 +9,7 @@ const SEED_MATCH: f64 = 1e-9;
 /// A warm shape's reaction belongs to its contact when their arc lengths agree to this (m):
 /// they are the same number, written by the same solve.
 const SAME_PLACE: f64 = 1e-12;
-use crate::beam::{ShapeProblem, ShapeSolver, Side, SolverOptions};
+use crate::beam::{Shape, Side};
 use crate::elastica::shape::{ElasticaShape, NodeStatus};
 use crate::elastica::system::State;
 
@@ -76,17 +76,16 @@ impl Solve<'_> {
         }
     }
 
-    /// Whether the warm start's contact set is close to the small-slope one (they differ on
-    /// at most a few nodes). When it is not, the small-slope start is the better one: a
-    /// contact zone that must shrink a lot is released only a few nodes per iteration, and a
-    /// zone that must become a tangent point is degenerate on a flat warm iterate, while the
-    /// small-slope zones are within a node or two of the exact ones.
-    pub(super) fn warm_contacts_plausible(&mut self, problem: &ShapeProblem) -> bool {
-        if self.ground.is_none() {
-            return true;
-        }
-        let Ok(mut solver) = ShapeSolver::new(SolverOptions::default()) else { return true };
-        let Ok(shape) = solver.solve(problem) else { return true };
+    /// Whether the warm start's contact set is the small-slope one, node for node. When it is
+    /// not, the small-slope start is the better one: a contact zone that must move is
+    /// released only a few nodes per iteration, and a zone that must become a tangent point
+    /// is degenerate on a flat warm iterate, while the small-slope zones are within a node or
+    /// two of the exact ones. Measured on 20 random-arch `auto` cycles (`exact_debug`-style
+    /// counts of the crawl's solves, 150 elements): 3 648 Newton iterations for 552 exact
+    /// solves when up to 4 nodes may differ, 2 760 when none may, 2 783 never warm.
+    /// `small` is the small-slope solution (`None` if it failed: then the warm start is taken).
+    pub(super) fn warm_contacts_plausible(&mut self, small: Option<&Shape>) -> bool {
+        let (Some(shape), Some(_)) = (small, self.ground) else { return true };
         let seeds: Vec<(f64, f64, f64)> =
             shape.contacts().iter().filter(|c| c.side == Side::Ground).map(|c| (c.start, c.end, c.force)).collect();
         let (warm_nodes, warm_vertex) = (self.nodes.clone(), self.state.vertex.clone());
@@ -98,7 +97,7 @@ impl Solve<'_> {
         let differ = warm_nodes.iter().zip(&self.nodes).filter(|(a, b)| held(a) != held(b)).count();
         self.nodes = warm_nodes;
         self.state.vertex = warm_vertex;
-        differ <= 4
+        differ == 0
     }
 
     /// Contacts `(start, end, force)` onto the mesh: zones as held nodes, points as
@@ -161,14 +160,12 @@ impl Solve<'_> {
         }
     }
 
-    /// Starts from the small-slope solution: heights, `θ = asin w'`, and its contacts
+    /// Starts from the small-slope solution `shape`: heights, `θ = asin w'`, and its contacts
     /// (zones as held nodes, points as tangent-point contacts on the nearest node). Returns
-    /// false, leaving the flat start in place, if the small-slope solve fails.
-    pub(super) fn start_small_slope(&mut self, problem: &ShapeProblem) -> bool {
+    /// false, leaving the flat start in place, if its slopes are not finite.
+    pub(super) fn start_small_slope(&mut self, shape: &Shape) -> bool {
         let m = self.mesh;
         let (n, ne) = (m.nodes(), m.elements.len());
-        let Ok(mut solver) = ShapeSolver::new(SolverOptions::default()) else { return false };
-        let Ok(shape) = solver.solve(problem) else { return false };
         for e in 0..ne {
             let slope = shape.slope(0.5 * (m.s[e] + m.s[e + 1]));
             if !slope.is_finite() {
