@@ -4,11 +4,14 @@ through gymnasium's and stable-baselines3's vector APIs, in one run.
     python baselines/bench_env.py                       # RoofCrawl, 8 sub-steps, 2 s each
     python baselines/bench_env.py --seconds 5 --markdown
     python baselines/bench_env.py --actions repeat      # every env repeats one action
+    python baselines/bench_env.py --fidelity small_slope  # the shape model (default: the task's)
 
 Every measurement steps random actions from a seeded generator (``--seed``) on the task's
 default courses, after a warm-up, for ``--seconds``; with ``--actions repeat`` every env
 repeats the tallest forward arch (+1, +1, −1, +1, +1), as a scripted or converged policy
-does, so the simulator takes the repeated cycles from its memory. Ended episodes reset as each API does
+does, so the simulator takes the repeated cycles from its memory. ``--fidelity`` picks the
+crawling tasks' shape model (``small_slope``, ``exact`` or ``auto``; README "Fidelity at large
+slopes"): run it once per fidelity to compare their cost. Ended episodes reset as each API does
 (gymnasium's NextStep autoreset steps are not counted as steps, as in
 ``gymnasium.utils.performance.benchmark_vector_step``, which times the gymnasium vector envs).
 Rows: the Rust core's batched step (``NativeVecEnv.step``) at N = 16 with 1 and 2 threads;
@@ -52,11 +55,15 @@ def parse_args(argv: Optional[Sequence[str]] = None) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=0, help="seed of the actions and the environments (default 0)")
     p.add_argument("--actions", choices=["random", "repeat"], default="random",
                    help="random actions (default), or one action repeated by every env")
+    p.add_argument("--fidelity", choices=["small_slope", "exact", "auto"], default=None,
+                   help="shape model of the crawling tasks (default: the task's)")
     p.add_argument("--no-async", action="store_true", help="skip AsyncVectorEnv (its 16 worker processes)")
     p.add_argument("--markdown", action="store_true", help="print a README-ready markdown table")
     a = p.parse_args(argv)
     if not a.seconds > 0:
         p.error(f"--seconds must be positive, got {a.seconds}")
+    if a.fidelity is not None and a.task == "TargetShape":
+        p.error("--fidelity applies to RoofCrawl and Gait only")
     if a.substeps is not None:
         if a.task == "TargetShape":
             p.error("--substeps applies to RoofCrawl and Gait only")
@@ -206,6 +213,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     a = parse_args(argv)
     env_id = TASKS[a.task]
     opts: dict = {} if a.substeps is None else {"substeps": a.substeps}
+    if a.fidelity is not None:
+        opts["fidelity"] = a.fidelity
     warm = min(0.5, a.seconds / 2)
     rng = np.random.default_rng(a.seed)
     try:

@@ -248,3 +248,13 @@ def test_bench_env_repeats_one_action():
     assert "every env repeating [1.0, 1.0, -1.0, 1.0, 1.0]" in r.stdout
     rates = [float(line.split()[-2].replace(",", "")) for line in r.stdout.splitlines() if "VectorEnv (gym.make_vec" in line]
     assert len(rates) == 3 and all(x > 0 for x in rates)
+
+
+def test_bench_env_reports_the_fidelity_it_measured():
+    for fidelity in ("small_slope", "auto"):
+        r = run_script(os.path.join(BASELINES, "bench_env.py"), "--seconds", "0.1", "--substeps", "2", "--no-async",
+                       "--fidelity", fidelity, timeout=240)
+        assert r.returncode == 0, r.stderr[-2000:]
+        assert f"'fidelity': '{fidelity}'" in r.stdout
+    r = run_script(os.path.join(BASELINES, "bench_env.py"), "--task", "TargetShape", "--fidelity", "exact", timeout=60)
+    assert r.returncode == 2 and "--fidelity" in r.stderr

@@ -1,5 +1,5 @@
 //! The small-slope crawl model against the geometrically exact elastica, as a function of
-//! the shape's maximum slope: `fidelity_curve [shapes] [cycles]`.
+//! the shape's maximum slope: `fidelity_curve [shapes] [cycles] [picture.svg]`.
 //!
 //! Static shapes: uniformly random voltage sets within the command limits (seeded) and the
 //! large-arch family `t · (−950, −1500, −1430, −1290, −1380) V`; for each, the small-slope
@@ -8,12 +8,16 @@
 //! over 400 points of the shorter span), and the contraction `L − span`. Crawl: forward
 //! gaits with the same arch voltages, run `cycles` cycles at `fidelity = "small_slope"` and
 //! `"exact"`; the last cycle's displacement is compared. Rows are bins of the maximum slope
-//! (the small-slope `max |w'|`, the quantity the `auto` fidelity decides on).
+//! (the small-slope `max |w'|`, the quantity the `auto` fidelity decides on). With a third
+//! argument, the same points as a picture (SVG, log scale): every shape's RMS and largest
+//! height error and every compared gait's displacement difference against its slope, with the
+//! `auto` threshold and the 0.1 mm tolerance (the README's `docs/fidelity_error.svg`).
 use inchworm::elastica::{solve_elastica, ElasticaOptions};
 use inchworm::math::Rng;
 use inchworm::plant::Profile;
 use inchworm::robot::Robot;
-use inchworm::sim::{CrawlOptions, Crawler, Fidelity, Gait};
+use inchworm::sim::{CrawlOptions, Crawler, Fidelity, Gait, AUTO_SLOPE_THRESHOLD};
+use plotters::prelude::*;
 
 /// Points of the height comparison.
 const POINTS: usize = 400;
@@ -143,9 +147,95 @@ fn main() {
             crawl.len(),
         );
     }
+    if let Some(path) = std::env::args().nth(3) {
+        let svg = picture(&rows).expect("the picture draws");
+        std::fs::write(&path, svg).unwrap_or_else(|e| panic!("writing {path}: {e}"));
+        println!("picture: {path}");
+    }
     if std::env::var_os("FIDELITY_ROWS").is_some() {
         for r in &rows {
             println!("row {:.4} {:.4} {:.6} {:.6}", r.slope, r.exact_slope, r.rms * 1e3, r.max * 1e3);
         }
     }
+}
+
+/// Errors below this (mm) are drawn at it (the log axis' floor).
+const FLOOR_MM: f64 = 1e-5;
+
+/// A labelled, coloured set of points of the picture.
+type PointSeries<'a> = (&'a str, RGBColor, Vec<(f64, f64)>);
+
+/// The error points against the slope as an SVG document (log scale).
+fn picture(rows: &[Row]) -> Result<String, String> {
+    let mut svg = String::new();
+    {
+        let area = SVGBackend::with_string(&mut svg, (720, 440)).into_drawing_area();
+        area.fill(&WHITE).map_err(|e| e.to_string())?;
+        let mut chart = ChartBuilder::on(&area)
+            .caption("small-slope model vs geometrically exact elastica", ("sans-serif", 18))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0f64..0.9f64, (FLOOR_MM..20.0f64).log_scale())
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("maximum slope of the small-slope shape (rad)")
+            .y_desc("error (mm)")
+            .y_label_formatter(&|v| format!("{v:e}"))
+            .light_line_style(RGBColor(0xEE, 0xEE, 0xEE))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let clip = |mm: f64| mm.max(FLOOR_MM);
+        let series: [PointSeries; 3] = [
+            (
+                "shape: largest height error",
+                RGBColor(0xE6, 0x9F, 0x00),
+                rows.iter().map(|r| (r.slope, clip(r.max * 1e3))).collect(),
+            ),
+            (
+                "shape: RMS height error",
+                RGBColor(0x00, 0x72, 0xB2),
+                rows.iter().map(|r| (r.slope, clip(r.rms * 1e3))).collect(),
+            ),
+            (
+                "gait: displacement per cycle difference (no near-tie)",
+                RGBColor(0x00, 0x9E, 0x73),
+                rows.iter()
+                    .filter_map(|r| {
+                        r.crawl.filter(|c| c.2 <= AMBIGUOUS).map(|(a, b, _)| (r.slope, clip((a - b).abs() * 1e3)))
+                    })
+                    .collect(),
+            ),
+        ];
+        for (label, color, points) in series {
+            chart
+                .draw_series(points.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                .map_err(|e| e.to_string())?
+                .label(label)
+                .legend(move |(x, y)| Circle::new((x, y), 4, color.filled()));
+        }
+        let red = RGBColor(0xCC, 0x33, 0x33);
+        chart
+            .draw_series(LineSeries::new([(0.0, 0.1), (0.9, 0.1)], red.stroke_width(1)))
+            .map_err(|e| e.to_string())?
+            .label("tolerance 0.1 mm")
+            .legend(move |(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], red));
+        let grey = RGBColor(0x55, 0x55, 0x55);
+        let threshold = AUTO_SLOPE_THRESHOLD;
+        chart
+            .draw_series(LineSeries::new([(threshold, FLOOR_MM), (threshold, 20.0)], grey.stroke_width(1)))
+            .map_err(|e| e.to_string())?
+            .label(format!("auto threshold {threshold} rad"))
+            .legend(move |(x, y)| PathElement::new([(x - 8, y), (x + 8, y)], grey));
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(0xCC, 0xCC, 0xCC))
+            .draw()
+            .map_err(|e| e.to_string())?;
+        area.present().map_err(|e| e.to_string())?;
+    }
+    Ok(svg)
 }
