@@ -29,6 +29,7 @@ import argparse
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 import time
@@ -215,6 +216,16 @@ def entries(quick: bool, learned: dict[str, list[tuple[Any, str]]]) -> list[Entr
     return out
 
 
+def seed_groups(paths: Sequence[str]) -> dict[str, list[str]]:
+    """``train_sb3.py`` run directories grouped into one row per method: directories whose names
+    differ only in a trailing ``_s<seed>`` are seeds of one method (its row reports their spread)."""
+    groups: dict[str, list[str]] = {}
+    for path in paths:
+        name = re.sub(r"_s\d+$", "", os.path.basename(os.path.normpath(path)))
+        groups.setdefault(name, []).append(path)
+    return {(f"{n} ({len(p)} seeds)" if len(p) > 1 else n): p for n, p in groups.items()}
+
+
 def load_run(path: str) -> tuple[Any, str]:
     """The learned policy of a ``train_sb3.py`` output directory and its action mode."""
     from stable_baselines3 import PPO, SAC
@@ -318,7 +329,7 @@ def parse_args(argv: Optional[Sequence[str]]) -> argparse.Namespace:
     """The command line."""
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="3 procedural episodes, 400-cycle episodes, no BO row")
-    p.add_argument("--runs", nargs="*", default=[], help="train_sb3.py output directories (learned policies; one row per directory)")
+    p.add_argument("--runs", nargs="*", default=[], help="train_sb3.py output directories (learned policies; directories named alike but for a trailing _s<seed> make one row, with their spread)")
     p.add_argument("--train", action="store_true", help="train with train_sb3.py first (quick: PPO, 1 seed x 20k; else PPO and SAC, 3 seeds x 100k, with and without DR)")
     p.add_argument("--substeps", type=int, default=4, help="sub-steps per gait phase of the environments and planners (default 4)")
     p.add_argument("--max-cycles", type=int, default=None, help="cycles per episode at most (default 400 quick, 1500 full)")
@@ -346,7 +357,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         import inchworm.sb3  # noqa: F401  (load_run needs it)
 
         torch.set_num_threads(1)
-        groups = {os.path.basename(os.path.normpath(r)): [r] for r in a.runs}
+        groups = seed_groups(a.runs)
         if a.train:
             groups.update(train_runs(a.out, a.quick, a.substeps))
         learned = {name: [load_run(p) for p in paths] for name, paths in groups.items()}
