@@ -8,12 +8,20 @@ and ``reset``. The camera is the lab's: replace ``Camera.frame``. With ``--dry-r
 written: each DAQ write is printed as ``ao <seq> <k> v1 … v5`` (DAQ volts) and the camera
 reports a flat strip, so the bridge runs against real rig traffic without hardware.
 
+It stops safely on its own when its controller goes: when the driving controller's liveliness
+token ``…/controller/<sender>`` disappears (its process died, its link dropped) or it sends no
+command for ``--controller-timeout-s`` after a ramp (hung), while any output is non-zero, it
+ramps the outputs to 0 V at ``--safe-stop-slew`` (one write per camera period, printed as
+``ao safe <k> …`` in a dry run), publishes a fault naming the cause on ``…/fault`` (and prints
+``fault <field> <message>``), and refuses commands until a ``reset``.
+
     python daq_bridge.py --id bench --listen tcp/127.0.0.1:7448 --gain 200 --dry-run
     inchworm replay --robot zenoh:bench@tcp/127.0.0.1:7448 --cycles 2 --log s.mcap
 """
 
 import argparse
 import json
+import math
 import struct
 import sys
 import threading
@@ -26,7 +34,7 @@ FLAG_REPLY, FLAG_ERROR = 1, 2
 F64, U64, U8, JSON = 6, 4, 1, 7
 # Section roles of the rig protocol (rig/src/protocol.rs).
 TARGET, RAMP, TIMES, POSE, POINTS, VOLTAGES, PROGRESS, REPORT, STATE, ERROR, BACK_X = 1, 2, 5, 6, 7, 8, 9, 11, 13, 14, 15
-ACK, FRAME, DONE, HEARTBEAT = 65, 66, 67, 68
+ACK, FRAME, DONE, HEARTBEAT, FAULT = 65, 66, 67, 68, 69
 
 
 def encode(kind, flags, request_id, group_id, sections):
@@ -44,10 +52,11 @@ def f64s(role, values, dims=None):
 
 
 def decode(payload):
-    """Header fields and {role: (dtype, dims, bytes)}; ValueError on anything malformed."""
+    """Header fields (kind, flags, request id, group id, sender) and {role: (dtype, dims, bytes)};
+    ValueError on anything malformed."""
     if len(payload) < 40 or payload[:4] != MAGIC:
         raise ValueError("not an inchworm frame")
-    version, kind, flags, request_id, group_id, _, _, count, _ = struct.unpack_from("<HBBQQQIHH", payload, 4)
+    version, kind, flags, request_id, group_id, sender, _, count, _ = struct.unpack_from("<HBBQQQIHH", payload, 4)
     if version != VERSION:
         raise ValueError(f"protocol version {version}")
     pos, sections = 40, {}
@@ -64,7 +73,7 @@ def decode(payload):
         pos += n + (-n % 8)
     if pos != len(payload):
         raise ValueError("trailing bytes")
-    return kind, flags, request_id, group_id, sections
+    return kind, flags, request_id, group_id, sender, sections
 
 
 def error_frame(kind, request_id, code, field, message):
@@ -111,8 +120,12 @@ class Bridge:
         self.camera = Camera(args.length_m)
         self.voltages, self.number, self.t, self.last_done = [0.0] * 5, 0, 0.0, 0
         key = f"inchworm/v1/robot/{args.id}"
-        self.pub = {t: session.declare_publisher(f"{key}/{t}") for t in ("ack", "vision", "done", "heartbeat")}
+        topics = ("ack", "vision", "done", "heartbeat", "fault")
+        self.pub = {t: session.declare_publisher(f"{key}/{t}") for t in topics}
         self.lock = threading.Lock()
+        # The controller watch: who drives, whether its token went, when it was last heard.
+        self.driver, self.driver_gone, self.busy, self.heard = None, False, False, time.monotonic()
+        self.stopped = None  # the fault of a safe stop, until a reset
 
     def frame_bytes(self, command, fraction, phase, flags=0):
         back_x, points = self.camera.frame()
@@ -129,7 +142,7 @@ class Bridge:
     def on_command(self, sample):
         payload = bytes(sample.payload.to_bytes())
         try:
-            kind, _, seq, _, s = decode(payload)
+            kind, _, seq, _, sender, s = decode(payload)
             target = list(struct.unpack(f"<{len(s[TARGET][2]) // 8}d", s[TARGET][2]))
             samples, phase = struct.unpack("<2Q", s[RAMP][2])
         except (ValueError, KeyError, struct.error) as e:
@@ -140,6 +153,14 @@ class Bridge:
             self.pub["ack"].put(error_frame(ACK, seq, "invalid_argument", "command.target", f"{target} V"))
             return
         with self.lock:
+            if self.stopped:
+                field, message = self.stopped
+                refusal = f"the rig stopped on its own ({message}); reset it to drive it again"
+                self.pub["ack"].put(error_frame(ACK, seq, "timeout", field, refusal))
+                return
+            if sender != self.driver:
+                self.driver, self.driver_gone = sender, False
+            self.busy = True
             self.pub["ack"].put(encode(ACK, FLAG_REPLY, seq, 0, []))
             n, start = samples or self.a.default_samples, list(self.voltages)
             for k in range(1, n + 1):
@@ -151,6 +172,49 @@ class Bridge:
             report = f64s(REPORT, [0.0, 0.0, float("nan"), 0.0, 0.0, 0.0])
             self.pub["done"].put(encode(DONE, FLAG_REPLY, seq, 0, [report]))
             self.last_done = seq
+            self.busy, self.heard = False, time.monotonic()
+
+    def on_token(self, sample):
+        """A controller's liveliness token came or went."""
+        hex_id = str(sample.key_expr).rsplit("/", 1)[-1]
+        if sample.kind == zenoh.SampleKind.DELETE and len(hex_id) == 16 and int(hex_id, 16) == self.driver:
+            self.driver_gone = True
+
+    def stop_cause(self):
+        """Why the outputs must go to 0 V now: (fault field, message), or None."""
+        if self.driver is None or self.stopped or all(v == 0.0 for v in self.voltages):
+            return None
+        if self.driver_gone:
+            return "controller.liveliness", f"controller {self.driver:016x} went away (its liveliness token disappeared)"
+        silent = time.monotonic() - self.heard
+        if not self.busy and silent > self.a.controller_timeout_s:
+            return "controller.commands", f"controller {self.driver:016x} sent no command for {silent:.2f} s (silent or hung)"
+        return None
+
+    def safe_stop(self, field, cause):
+        """Ramps the outputs to 0 V at the safe-stop slew, one write per camera period."""
+        start = list(self.voltages)
+        widest = max(abs(v) for v in start)
+        n = max(1, math.ceil(widest * self.a.frame_rate_hz / self.a.safe_stop_slew * (1 - 1e-12)))
+        for k in range(1, n + 1):
+            self.voltages = [v * (1 - k / n) for v in start]
+            self.daq.write("safe", k, self.voltages)
+            self.t += 1.0 / self.a.frame_rate_hz
+            self.number += 1
+            self.pub["vision"].put(self.frame_bytes(0, k / n, 0))
+            time.sleep(1.0 / self.a.frame_rate_hz)
+        message = f"{cause}: ramped from {widest:.0f} V to 0 V at {self.a.safe_stop_slew:.0f} V/s in {n} writes"
+        self.stopped, self.driver = (field, message), None
+        print("fault", field, message, file=sys.stdout if self.a.dry_run else sys.stderr, flush=True)
+        self.pub["fault"].put(error_frame(FAULT, 0, "timeout", field, message))
+
+    def watch(self, stop):
+        """Checks on the controller every 10 ms."""
+        while not stop.wait(0.01):
+            with self.lock:
+                cause = self.stop_cause()
+                if cause:
+                    self.safe_stop(*cause)
 
     def on_query(self, query):
         topic = str(query.key_expr).rsplit("/", 1)[-1]
@@ -164,7 +228,7 @@ class Bridge:
                 }
                 query.reply(query.key_expr, json.dumps(info).encode())
             elif topic == "reset":
-                self.voltages, self.t = [0.0] * 5, 0.0
+                self.voltages, self.t, self.stopped, self.driver = [0.0] * 5, 0.0, None, None
                 self.daq.write(0, 0, self.voltages)
                 query.reply(query.key_expr, self.frame_bytes(0, 1.0, 0, FLAG_REPLY))
             else:
@@ -174,7 +238,7 @@ class Bridge:
         count = 0
         while not stop.is_set():
             count += 1
-            state = (STATE, U64, [2], struct.pack("<2Q", self.last_done, 0))
+            state = (STATE, U64, [2], struct.pack("<2Q", self.last_done, int(self.stopped is not None)))
             self.pub["heartbeat"].put(encode(HEARTBEAT, 0, count, 0, [f64s(TIMES, [self.t, self.t]), state]))
             stop.wait(0.1)
 
@@ -190,8 +254,15 @@ def main(argv=None):
     p.add_argument("--thickness-m", type=float, default=0.001)
     p.add_argument("--frame-rate-hz", type=float, default=20.0)
     p.add_argument("--default-samples", type=int, default=8)
+    p.add_argument("--controller-timeout-s", type=float, default=1.0,
+                   help="silence of the controller after a ramp beyond which the outputs ramp to 0 V")
+    p.add_argument("--safe-stop-slew", type=float, default=5000.0, metavar="V_PER_S",
+                   help="the slew of the ramp to 0 V when the controller goes")
     p.add_argument("--dry-run", action="store_true", help="print the DAQ writes instead of making them")
     a = p.parse_args(argv)
+    for name, value in (("--controller-timeout-s", a.controller_timeout_s), ("--safe-stop-slew", a.safe_stop_slew)):
+        if not (math.isfinite(value) and value > 0):
+            p.error(f"{name} {value} must be a positive number")
     conf = zenoh.Config()
     conf.insert_json5("mode", '"peer"')
     conf.insert_json5("listen/endpoints", json.dumps([a.listen]))
@@ -203,8 +274,10 @@ def main(argv=None):
     key = f"inchworm/v1/robot/{a.id}"
     keep = [session.declare_subscriber(f"{key}/cmd", bridge.on_command)]
     keep += [session.declare_queryable(f"{key}/{t}", bridge.on_query) for t in ("info", "frame", "reset")]
+    keep.append(session.liveliness().declare_subscriber(f"{key}/controller/*", bridge.on_token))
     stop = threading.Event()
     threading.Thread(target=bridge.heartbeat, args=(stop,), daemon=True).start()
+    threading.Thread(target=bridge.watch, args=(stop,), daemon=True).start()
     token = session.liveliness().declare_token(f"{key}/alive")
     print("ready", a.listen, flush=True)
     try:

@@ -13,6 +13,7 @@
 //! | `…/frame` | replay → rig, query | the newest frame |
 //! | `…/reset` | replay → rig, query | start a session: robot flat at 0 V; replies the first frame |
 //! | `…/alive` | rig | liveliness token (its loss is the rig's death) |
+//! | `…/controller/<sender>` | replay | liveliness token of each connected controller (`sender`: its commands' id, 16 hex digits); the rig ramps to 0 V when its driver's goes ([`crate::controller`]) |
 
 use inchworm_zenoh::{RemoteError, RemoteResult};
 

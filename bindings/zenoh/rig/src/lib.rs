@@ -9,9 +9,12 @@
 //!   log and tasks drive it like the in-process twin.
 //! - [`RigSim`]: the core's twin behind the protocol (`inchworm-rig-sim`), so every test of
 //!   the real path crosses a process boundary.
+//! - [`controller`]: the rig's watch on its controller (a liveliness token per controller,
+//!   a silence timeout): a rig whose controller goes ramps to 0 V on its own.
 //! - [`pipe`]: the bridge `inchworm-robot-zenoh` runs for `inchworm replay --robot zenoh:<id>`
 //!   (the core's CLI speaks its pipe protocol and never links Zenoh).
 
+pub mod controller;
 pub mod keys;
 pub mod pipe;
 pub mod protocol;

@@ -5,7 +5,9 @@
 //! robot reports a stuck DAQ), then sends one frame per sample on `…/vision` (each within
 //! `frame_timeout` of the last, or the robot reports the rig stalled) and a report on
 //! `…/done`. The rig's liveliness token going away ends any wait at once with an error naming
-//! the rig. Errors reach the core as [`inchworm::Error`]: the interlock then latches its
+//! the rig. While connected it holds a liveliness token on
+//! [`crate::controller::controller_key`], so the rig ramps to 0 V on its own when this
+//! process dies or its link drops. Errors reach the core as [`inchworm::Error`]: the interlock then latches its
 //! fault and ramps to 0 V (which fails in turn if the rig is gone) and the replay stops.
 
 use crate::keys::{check_rig_id, rig_key};
@@ -22,6 +24,7 @@ use inchworm_wire::{WireError, PROTOCOL_VERSION};
 use inchworm_zenoh::{NetworkSettings, Side};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::time::{Duration, Instant};
+use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::sample::SampleKind;
 use zenoh::{Session, Wait};
@@ -70,6 +73,8 @@ pub struct ZenohRobot {
     commands: Publisher<'static>,
     inbox: Receiver<Inbound>,
     _subscribers: Vec<Subscriber<()>>,
+    /// Says to the rig that its controller lives (see [`crate::controller`]).
+    _token: LivelinessToken,
     frame: VisionFrame,
     profile: MeasuredProfile,
     sender: u64,
@@ -147,6 +152,12 @@ impl ZenohRobot {
             slew_limit: rig.slew_limit_v_per_s,
         };
         let profile = profile_of(id, &frame, info.length)?;
+        let sender = inchworm_zenoh::client::random_id();
+        let token = session
+            .liveliness()
+            .declare_token(crate::controller::controller_key(id, sender))
+            .wait()
+            .map_err(|e| transport(id, format!("cannot declare the controller's liveliness token: {e}")))?;
         Ok(ZenohRobot {
             id: id.to_string(),
             session,
@@ -156,9 +167,10 @@ impl ZenohRobot {
             commands,
             inbox,
             _subscribers: subscribers,
+            _token: token,
             frame,
             profile,
-            sender: inchworm_zenoh::client::random_id(),
+            sender,
             next_seq: 1,
             gone: false,
         })

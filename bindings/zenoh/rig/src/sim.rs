@@ -5,13 +5,18 @@
 //!
 //! A stuck DAQ (the twin's `stuck_after`) does what a real one does: it stops acknowledging.
 //! Zenoh callbacks only decode and queue; the twin runs on its own thread.
+//!
+//! It stops safely on its own when its controller goes ([`crate::controller`]): it ramps to
+//! 0 V at its slew limit, publishes a fault naming the cause on `…/fault` and refuses commands
+//! (with that fault) until a `reset` starts a new session, from any controller.
 
+use crate::controller::{sender_of_key, ControllerWatch, StopCause};
 use crate::keys::{check_rig_id, rig_key};
 use crate::protocol::{
     decode_command, decode_reset, encode_frame, encode_message, encode_query_error, Heartbeat, RampDone, RigCommand,
     RigInfo, RigMessage, VisionFrame,
 };
-use inchworm::hardware::SimulatedRobot;
+use inchworm::hardware::{InterlockSettings, SimulatedRobot};
 use inchworm::plant::{Plant, Ramp, Sample};
 use inchworm::sim::{PhaseReport, Roof, RoofLoss};
 use inchworm_wire::frame::{salvage_header, FLAG_REPLY};
@@ -25,10 +30,14 @@ use std::time::Duration;
 use zenoh::liveliness::LivelinessToken;
 use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::query::{Query, Queryable};
+use zenoh::sample::SampleKind;
 use zenoh::{Session, Wait};
 
 /// How often the heartbeat is published.
 pub const HEARTBEAT_PERIOD: Duration = Duration::from_millis(100);
+
+/// How often the rig checks on its controller.
+const WATCH_PERIOD: Duration = Duration::from_millis(10);
 
 /// Points per published frame.
 const FRAME_POINTS: usize = 64;
@@ -40,6 +49,8 @@ struct World {
     frame: VisionFrame,
     last_done: u64,
     faulted: bool,
+    /// Why the rig stopped on its own (commands are refused until a reset).
+    stopped: Option<WireError>,
 }
 
 /// What the callbacks, the twin's thread and the heartbeat share.
@@ -51,6 +62,7 @@ struct Shared {
     vision: Publisher<'static>,
     done: Publisher<'static>,
     fault: Publisher<'static>,
+    watch: ControllerWatch,
     stop: AtomicBool,
 }
 
@@ -126,10 +138,43 @@ impl Shared {
         }
     }
 
+    /// Runs `ramp` on the twin: the frames of its samples (numbered on from the newest, the
+    /// last one with the twin's clock after the ramp) and its result.
+    fn ramp_twin(world: &mut World, ramp: Ramp<'_>, command: u64) -> (Vec<VisionFrame>, inchworm::Result<PhaseReport>) {
+        let mut frames = Vec::new();
+        let mut number = world.frame.number;
+        let result = world.twin.ramp(ramp, &mut |s| {
+            number += 1;
+            frames.push(sample_frame(s, number, command));
+        });
+        // The last frame carries the twin's clock after the ramp (the newest frame's capture
+        // time differs from the sample time under latency or dropped frames).
+        if let (Some(last), Some(clock)) = (frames.last_mut(), world.twin.clock()) {
+            last.rig_now_s = clock.now_s;
+            last.capture_s = clock.frame_s.unwrap_or(clock.now_s);
+        }
+        (frames, result)
+    }
+
+    /// Publishes `frames` on `…/vision`; the last becomes the newest frame.
+    fn publish_frames(&self, world: &mut World, mut frames: Vec<VisionFrame>) {
+        for f in &frames {
+            self.publish(&self.vision, encode_message(&RigMessage::Frame(f.clone())));
+        }
+        if let Some(f) = frames.pop() {
+            world.frame = f;
+        }
+    }
+
     /// Runs one command on the twin and publishes what happened. A stuck DAQ publishes
     /// nothing: its commands are simply not acknowledged.
     fn run(&self, c: RigCommand) {
         let mut world = lock(&self.world);
+        if let Some(stopped) = &world.stopped {
+            let detail = format!("the rig stopped on its own ({}); reset it to drive it again", stopped.message);
+            let error = WireError::new(stopped.code, stopped.field.clone().unwrap_or_default(), detail);
+            return self.publish(&self.ack, encode_message(&RigMessage::Ack { seq: c.seq, result: Err(error) }));
+        }
         let roof = match &c.roof {
             None => None,
             Some(g) => match (Roof::new("rig", g.vertices.clone()), RoofLoss::new(g.margin, g.collision_constant)) {
@@ -147,12 +192,7 @@ impl Shared {
             samples: c.samples.map(|n| n as usize),
             roof: roof.as_ref().map(|(r, l)| (r, l)),
         };
-        let mut frames = Vec::new();
-        let mut number = world.frame.number;
-        let result = world.twin.ramp(ramp, &mut |s| {
-            number += 1;
-            frames.push(sample_frame(s, number, c.seq));
-        });
+        let (frames, result) = Self::ramp_twin(&mut world, ramp, c.seq);
         if let Err(inchworm::Error::Timeout { .. }) = &result {
             if frames.is_empty() {
                 tracing::warn!(rig = %self.id, seq = c.seq, "the DAQ is stuck: command not acknowledged");
@@ -164,18 +204,7 @@ impl Shared {
             return self.publish(&self.ack, encode_message(&RigMessage::Ack { seq: c.seq, result: Err(error) }));
         }
         self.publish(&self.ack, encode_message(&RigMessage::Ack { seq: c.seq, result: Ok(()) }));
-        // The last frame carries the twin's clock after the ramp (the newest frame's capture
-        // time differs from the sample time under latency or dropped frames).
-        if let (Some(last), Some(clock)) = (frames.last_mut(), world.twin.clock()) {
-            last.rig_now_s = clock.now_s;
-            last.capture_s = clock.frame_s.unwrap_or(clock.now_s);
-        }
-        for f in &frames {
-            self.publish(&self.vision, encode_message(&RigMessage::Frame(f.clone())));
-        }
-        if let Some(f) = frames.pop() {
-            world.frame = f;
-        }
+        self.publish_frames(&mut world, frames);
         let done = match result {
             Ok(report) => {
                 world.last_done = c.seq;
@@ -190,9 +219,41 @@ impl Shared {
         self.publish(&self.done, encode_message(&done));
     }
 
+    /// Ramps the twin to 0 V at the slew limit (the converters', else the interlocks'
+    /// default), latches the stop and publishes the fault naming `cause`.
+    fn safe_stop(&self, cause: StopCause) {
+        let mut world = lock(&self.world);
+        self.watch.released();
+        if world.stopped.is_some() || world.twin.voltages().iter().all(|&v| v == 0.0) {
+            return;
+        }
+        let slew = InterlockSettings::default().slew_v_per_s.min(self.info.slew_limit_v_per_s.unwrap_or(f64::INFINITY));
+        let period = 1.0 / self.info.frame_rate_hz;
+        let widest = world.twin.voltages().iter().fold(0.0, |m: f64, v| m.max(v.abs()));
+        let samples = ((widest / (slew * period)) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+        let zeros = vec![0.0; world.twin.voltages().len()];
+        let started = world.twin.clock().map(|c| c.now_s);
+        let ramp = Ramp { target: &zeros, phase: 0, samples: Some(samples), roof: None };
+        let (frames, result) = Self::ramp_twin(&mut world, ramp, 0);
+        self.publish_frames(&mut world, frames);
+        let rig_time = started.zip(world.twin.clock()).map_or(f64::NAN, |(t0, c)| c.now_s - t0);
+        let detail = match result {
+            Ok(_) => format!(
+                "{cause}: the rig ramped from {widest:.0} V to 0 V at {slew:.0} V/s in {samples} samples ({rig_time:.2} s of its clock)"
+            ),
+            Err(e) => format!("{cause}: the ramp to 0 V failed: {e}"),
+        };
+        tracing::warn!(rig = %self.id, "safe stop: {detail}");
+        let error = WireError::new(ErrorCode::Timeout, cause.field(), detail);
+        world.faulted = true;
+        world.stopped = Some(error.clone());
+        self.publish(&self.fault, encode_message(&RigMessage::Fault(error)));
+    }
+
     fn on_command(&self, payload: &[u8], queue: &Sender<RigCommand>) {
         match decode_command(payload) {
             Ok(c) => {
+                self.watch.command(c.sender);
                 let _ = queue.send(c);
             }
             Err(error) => {
@@ -232,6 +293,8 @@ impl Shared {
             .reset(back_x)
             .map_err(|e| WireError::new(ErrorCode::InvalidArgument, "reset.back_x", e.to_string()))?;
         world.faulted = false;
+        world.stopped = None;
+        self.watch.released();
         let number = world.frame.number + 1;
         world.frame = current_frame(&world.twin, number);
         Ok(encode_frame(&world.frame, FLAG_REPLY))
@@ -255,7 +318,7 @@ pub struct RigSim {
     shared: Arc<Shared>,
     session: Session,
     token: LivelinessToken,
-    subscriber: Subscriber<()>,
+    subscribers: Vec<Subscriber<()>>,
     queryables: Vec<Queryable<()>>,
     threads: Vec<JoinHandle<()>>,
     endpoints: Vec<String>,
@@ -267,6 +330,18 @@ fn twin_thread(shared: Arc<Shared>, queue: Receiver<RigCommand>) {
             break;
         }
         shared.run(c);
+        let driven = lock(&shared.world).twin.voltages().iter().any(|&v| v != 0.0);
+        shared.watch.ramp_ended(driven);
+    }
+}
+
+/// Stops the rig safely when its controller goes (see [`crate::controller`]).
+fn watch_thread(shared: Arc<Shared>) {
+    while !shared.stop.load(Ordering::SeqCst) {
+        if let Some(cause) = shared.watch.check() {
+            shared.safe_stop(cause);
+        }
+        std::thread::sleep(WATCH_PERIOD);
     }
 }
 
@@ -282,12 +357,14 @@ fn heartbeat_thread(shared: Arc<Shared>, publisher: Publisher<'static>) {
 }
 
 impl RigSim {
-    /// Serves `twin` as rig `id` with `network` (listening, like a server).
+    /// Serves `twin` as rig `id` with `network` (listening, like a server), stopping safely
+    /// when its controller goes or is silent for `controller_timeout` after a ramp.
     pub fn start(
         id: &str,
         network: &NetworkSettings,
         twin: SimulatedRobot,
         default_samples: u32,
+        controller_timeout: Duration,
     ) -> RemoteResult<RigSim> {
         check_rig_id(id)?;
         let endpoints = network.listen_endpoints(Side::Server);
@@ -315,11 +392,12 @@ impl RigSim {
         let shared = Arc::new(Shared {
             id: id.to_string(),
             info,
-            world: Mutex::new(World { twin, frame, last_done: 0, faulted: false }),
+            world: Mutex::new(World { twin, frame, last_done: 0, faulted: false, stopped: None }),
             ack: publisher("ack")?,
             vision: publisher("vision")?,
             done: publisher("done")?,
             fault: publisher("fault")?,
+            watch: ControllerWatch::new(controller_timeout),
             stop: AtomicBool::new(false),
         });
         let (queue, commands) = mpsc::channel();
@@ -329,6 +407,17 @@ impl RigSim {
             .callback(move |s| on_cmd.on_command(&s.payload().to_bytes(), &queue))
             .wait()
             .map_err(|e| fail("cannot subscribe to the commands", e))?;
+        let on_token = shared.clone();
+        let controllers = session
+            .liveliness()
+            .declare_subscriber(rig_key(id, "controller/*"))
+            .callback(move |s| {
+                if let (SampleKind::Delete, Some(sender)) = (s.kind(), sender_of_key(s.key_expr().as_str())) {
+                    on_token.watch.token_gone(sender);
+                }
+            })
+            .wait()
+            .map_err(|e| fail("cannot watch the controllers' liveliness", e))?;
         let mut queryables = Vec::new();
         for topic in ["info", "frame", "reset"] {
             let on_query = shared.clone();
@@ -347,10 +436,11 @@ impl RigSim {
                 .spawn(f)
                 .map_err(|e| RemoteError::config("threads", format!("cannot start the {name} thread: {e}")))
         };
-        let (s1, s2) = (shared.clone(), shared.clone());
+        let (s1, s2, s3) = (shared.clone(), shared.clone(), shared.clone());
         let threads = vec![
             spawn("twin", Box::new(move || twin_thread(s1, commands)))?,
             spawn("heartbeat", Box::new(move || heartbeat_thread(s2, heartbeat)))?,
+            spawn("controller-watch", Box::new(move || watch_thread(s3)))?,
         ];
         let token = session
             .liveliness()
@@ -358,7 +448,8 @@ impl RigSim {
             .wait()
             .map_err(|e| fail("cannot declare the liveliness token", e))?;
         tracing::info!(rig = id, endpoints = ?endpoints, "rig serving");
-        Ok(RigSim { shared, session, token, subscriber, queryables, threads, endpoints })
+        let subscribers = vec![subscriber, controllers];
+        Ok(RigSim { shared, session, token, subscribers, queryables, threads, endpoints })
     }
 
     /// The endpoints it listens on.
@@ -375,7 +466,9 @@ impl RigSim {
     pub fn shutdown(self) {
         self.shared.stop.store(true, Ordering::SeqCst);
         let _ = self.token.undeclare().wait();
-        let _ = self.subscriber.undeclare().wait();
+        for s in self.subscribers {
+            let _ = s.undeclare().wait();
+        }
         for q in self.queryables {
             let _ = q.undeclare().wait();
         }

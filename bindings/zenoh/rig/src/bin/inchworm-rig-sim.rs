@@ -4,7 +4,8 @@
 //! inchworm-rig-sim --listen tcp/127.0.0.1:7448 --id bench --seed 3 --twin-effect hysteresis:width_v=250,weight=0.15
 //! ready tcp/127.0.0.1:7448
 //! ```
-//! Stops on SIGINT or SIGTERM (the liveliness token goes first, so clients see it leave).
+//! Ramps to 0 V on its own when its controller goes (`--controller-timeout-s`), see
+//! `inchworm_rig::controller`. Stops on SIGINT or SIGTERM (the liveliness token goes first, so clients see it leave).
 
 use clap::Parser;
 use inchworm::hardware::{SimulatedRobot, TwinConfig, TwinOptions};
@@ -54,6 +55,10 @@ struct Args {
     /// Samples of a ramp that leaves them to the rig (the environments' sub-steps)
     #[arg(long, default_value_t = 8)]
     substeps: usize,
+    /// Silence of the controller after a ramp beyond which the rig ramps to 0 V on its own
+    /// (s); its liveliness token's loss stops the rig at once
+    #[arg(long, default_value_t = inchworm_rig::controller::DEFAULT_CONTROLLER_TIMEOUT.as_secs_f64(), value_name = "S")]
+    controller_timeout_s: f64,
     /// Robot file (TOML); default: the embedded robot of MODEL.md
     #[arg(long, value_name = "FILE")]
     robot_file: Option<PathBuf>,
@@ -90,7 +95,12 @@ fn run(a: &Args) -> Result<(), String> {
     let mut signals = signal_hook::iterator::Signals::new([signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM])
         .map_err(|e| format!("cannot install the signal handlers: {e}"))?;
     let substeps = u32::try_from(a.substeps).map_err(|_| "--substeps is too large".to_string())?;
-    let rig = RigSim::start(&a.id, &network, twin, substeps).map_err(|e| e.to_string())?;
+    let timeout = a.controller_timeout_s;
+    if !(timeout.is_finite() && timeout > 0.0 && timeout < 3600.0) {
+        return Err(format!("--controller-timeout-s {timeout} must be a positive number of seconds"));
+    }
+    let timeout = std::time::Duration::from_secs_f64(timeout);
+    let rig = RigSim::start(&a.id, &network, twin, substeps, timeout).map_err(|e| e.to_string())?;
     let mut out = std::io::stdout().lock();
     let _ = writeln!(out, "ready {}", rig.endpoints().first().map_or("", String::as_str));
     let _ = out.flush();
