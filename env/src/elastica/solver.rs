@@ -12,6 +12,8 @@ mod contacts;
 mod starts;
 use crate::beam::{ObstacleProfile, Shape, ShapeProblem, ShapeSolver, SolverOptions};
 use crate::error::{Error, Result};
+pub(crate) use starts::ColdStart;
+use starts::{plan, Start};
 
 /// Contact state of a node during the iteration.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,13 +51,6 @@ const CYCLE_MEMORY: usize = 40;
 /// settled and only the contact set keeps changing.
 const CYCLE_STEP: f64 = 1e-3;
 
-/// Newton iterations a warm start may take before the solve restarts from the
-/// small-slope solution (a far-away warm start can wander off to another equilibrium).
-const WARM_BUDGET: usize = 25;
-
-/// Newton iterations the small-slope start may take before the flat start takes over.
-const SMALL_SLOPE_BUDGET: usize = 40;
-
 /// Foundation lengths `(EI/k)^¼` of the penalty phases, as fractions of the rod length;
 /// the last is replaced by three segments when that is longer.
 const PENALTY_STAGES: [f64; 3] = [0.1, 0.03, 0.006];
@@ -78,26 +73,6 @@ struct Solve<'a> {
     iterations: usize,
 }
 
-/// Where a solve without a warm start begins.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum ColdStart {
-    /// From the small-slope solution of [`crate::beam::ShapeSolver`] (contact zones within
-    /// a node or two of the exact ones); falls back to `Penalty` if that solve fails.
-    SmallSlope,
-    /// Flat on the ground, penalty phases first (the fallback of every solve; asked for
-    /// directly only by the tests that compare the two starts).
-    #[cfg_attr(not(test), allow(dead_code))]
-    Penalty,
-}
-
-/// One way of starting the iteration.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum Start {
-    Warm,
-    SmallSlope,
-    Flat,
-}
-
 /// A warm start's rod length may differ from the problem's by this fraction (round-off).
 const WARM_LENGTH_MATCH: f64 = 1e-12;
 
@@ -117,31 +92,6 @@ const QUADRATIC_DROP: f64 = 1e-2;
 /// A rod on one contact rolls off when its centre of mass lies beyond the radius of
 /// curvature there by more than this relative margin (round-off of a balanced rod is not).
 const ROLL_MARGIN: f64 = 1e-9;
-
-impl Start {
-    /// The Newton iterations this start may take out of the `remaining` ones.
-    fn budget(self, remaining: usize) -> usize {
-        match self {
-            Start::Warm => remaining.min(WARM_BUDGET),
-            Start::SmallSlope => remaining.min(SMALL_SLOPE_BUDGET),
-            Start::Flat => remaining,
-        }
-    }
-}
-
-/// The starts to try, in order: the warm one if there is one, the small-slope one on a
-/// ground when asked for, and the flat one, the fallback of every solve.
-fn plan(warm: bool, ground: bool, cold: ColdStart) -> Vec<Start> {
-    let mut plan = Vec::with_capacity(3);
-    if warm {
-        plan.push(Start::Warm);
-    }
-    if ground && cold == ColdStart::SmallSlope {
-        plan.push(Start::SmallSlope);
-    }
-    plan.push(Start::Flat);
-    plan
-}
 
 /// Solves `problem` on `mesh` (`gauge`: nothing but the gauge orients the rod), from `warm`
 /// if it is a usable start, else as `cold` says; `small`, the small-slope solution of

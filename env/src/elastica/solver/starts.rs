@@ -1,6 +1,7 @@
 //! Where the iteration of [`super::solve`] begins: the horizontal gauge, a warm start from a
 //! previous shape (and whether its contact set is plausible), the flat start with penalty
-//! springs, and the small-slope start.
+//! springs, and the small-slope start; and the order the starts are tried in, with the
+//! Newton iterations each may take.
 
 use super::{Node, Solve};
 
@@ -12,6 +13,61 @@ const SAME_PLACE: f64 = 1e-12;
 use crate::beam::{Shape, Side};
 use crate::elastica::shape::{ElasticaShape, NodeStatus};
 use crate::elastica::system::State;
+
+/// Newton iterations a warm start may take before the solve restarts from the
+/// small-slope solution (a far-away warm start can wander off to another equilibrium).
+const WARM_BUDGET: usize = 25;
+
+/// Newton iterations the small-slope start may take before the flat start takes over.
+const SMALL_SLOPE_BUDGET: usize = 40;
+
+/// Where a solve without a warm start begins.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum ColdStart {
+    /// From the small-slope solution of [`crate::beam::ShapeSolver`] (contact zones within
+    /// a node or two of the exact ones); falls back to `Penalty` if that solve fails.
+    SmallSlope,
+    /// Flat on the ground, penalty phases first (the fallback of every solve; asked for
+    /// directly only by the tests that compare the two starts).
+    #[cfg_attr(not(test), allow(dead_code))]
+    Penalty,
+}
+
+/// One way of starting the iteration.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Start {
+    /// From a previous shape.
+    Warm,
+    /// From the small-slope solution.
+    SmallSlope,
+    /// Flat on the ground, penalty phases first.
+    Flat,
+}
+
+impl Start {
+    /// The Newton iterations this start may take out of the `remaining` ones.
+    pub(super) fn budget(self, remaining: usize) -> usize {
+        match self {
+            Start::Warm => remaining.min(WARM_BUDGET),
+            Start::SmallSlope => remaining.min(SMALL_SLOPE_BUDGET),
+            Start::Flat => remaining,
+        }
+    }
+}
+
+/// The starts to try, in order: the warm one if there is one, the small-slope one on a
+/// ground when asked for, and the flat one, the fallback of every solve.
+pub(super) fn plan(warm: bool, ground: bool, cold: ColdStart) -> Vec<Start> {
+    let mut plan = Vec::with_capacity(3);
+    if warm {
+        plan.push(Start::Warm);
+    }
+    if ground && cold == ColdStart::SmallSlope {
+        plan.push(Start::SmallSlope);
+    }
+    plan.push(Start::Flat);
+    plan
+}
 
 impl Solve<'_> {
     /// Horizontal positions from the current angles, and the ground under them.
