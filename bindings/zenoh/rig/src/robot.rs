@@ -90,6 +90,66 @@ fn rig_error(id: &str, what: &str, e: &WireError) -> Error {
     Error::transport(format!("rig {id}"), format!("{what}: {e}"))
 }
 
+/// Subscribes to the rig's message topics and its liveliness, forwarding everything (and
+/// whatever does not decode, named by its key) to `tx`.
+fn subscribe_to_rig(session: &Session, id: &str, tx: mpsc::Sender<Inbound>) -> Result<Vec<Subscriber<()>>> {
+    let mut subscribers = Vec::new();
+    for topic in ["ack", "vision", "done", "heartbeat", "fault"] {
+        let (tx, key) = (tx.clone(), rig_key(id, topic));
+        let s = session
+            .declare_subscriber(key.clone())
+            .callback(move |sample| {
+                let inbound = match decode_message(&sample.payload().to_bytes()) {
+                    Ok(m) => Inbound::Message(m),
+                    Err(error) => Inbound::Garbled { key: key.clone(), error },
+                };
+                let _ = tx.send(inbound);
+            })
+            .wait()
+            .map_err(|e| transport(id, format!("cannot subscribe to {topic}: {e}")))?;
+        subscribers.push(s);
+    }
+    let alive = session
+        .liveliness()
+        .declare_subscriber(rig_key(id, "alive"))
+        .callback(move |s| {
+            if s.kind() == SampleKind::Delete {
+                let _ = tx.send(Inbound::RigGone);
+            }
+        })
+        .wait()
+        .map_err(|e| transport(id, format!("cannot watch the rig's liveliness: {e}")))?;
+    subscribers.push(alive);
+    Ok(subscribers)
+}
+
+/// The rig's capabilities, checked to speak this build's protocol.
+fn read_rig_info(session: &Session, id: &str, timeout: Duration) -> Result<RigInfo> {
+    let rig: RigInfo = serde_json::from_slice(&query(session, id, "info", None, timeout)?)
+        .map_err(|e| transport(id, format!("its info is not the protocol's: {e}")))?;
+    if rig.protocol != PROTOCOL_VERSION {
+        return Err(transport(
+            id,
+            format!("speaks rig protocol {}, this build {PROTOCOL_VERSION} ({})", rig.protocol, rig.software),
+        ));
+    }
+    Ok(rig)
+}
+
+/// The plant description of rig `id` from its capabilities.
+fn plant_info(id: &str, rig: &RigInfo) -> PlantInfo {
+    PlantInfo {
+        name: format!("zenoh:{id}"),
+        actuators: rig.actuators,
+        limits: VoltageLimits { min: rig.limits_v[0], max: rig.limits_v[1] },
+        length: rig.length_m,
+        thickness: rig.thickness_m,
+        measured: true,
+        snapshots: false,
+        slew_limit: rig.slew_limit_v_per_s,
+    }
+}
+
 impl ZenohRobot {
     /// Connects to rig `id`: waits for its liveliness token, reads its capabilities and its
     /// newest frame. Errors: no such rig within the connect timeout, another protocol version.
@@ -98,59 +158,16 @@ impl ZenohRobot {
         let config = options.network.zenoh_config(Side::Client).map_err(|e| Error::invalid("rig network", e))?;
         let session = zenoh::open(config).wait().map_err(|e| transport(id, format!("cannot open a session: {e}")))?;
         let (tx, inbox) = mpsc::channel();
-        let mut subscribers = Vec::new();
-        for topic in ["ack", "vision", "done", "heartbeat", "fault"] {
-            let (tx, key) = (tx.clone(), rig_key(id, topic));
-            let s = session
-                .declare_subscriber(key.clone())
-                .callback(move |sample| {
-                    let inbound = match decode_message(&sample.payload().to_bytes()) {
-                        Ok(m) => Inbound::Message(m),
-                        Err(error) => Inbound::Garbled { key: key.clone(), error },
-                    };
-                    let _ = tx.send(inbound);
-                })
-                .wait()
-                .map_err(|e| transport(id, format!("cannot subscribe to {topic}: {e}")))?;
-            subscribers.push(s);
-        }
-        let alive_tx = tx.clone();
-        let alive = session
-            .liveliness()
-            .declare_subscriber(rig_key(id, "alive"))
-            .callback(move |s| {
-                if s.kind() == SampleKind::Delete {
-                    let _ = alive_tx.send(Inbound::RigGone);
-                }
-            })
-            .wait()
-            .map_err(|e| transport(id, format!("cannot watch the rig's liveliness: {e}")))?;
-        subscribers.push(alive);
+        let subscribers = subscribe_to_rig(&session, id, tx)?;
         wait_for_token(&session, id, options.connect_timeout)?;
-        let rig: RigInfo = serde_json::from_slice(&query(&session, id, "info", None, options.connect_timeout)?)
-            .map_err(|e| transport(id, format!("its info is not the protocol's: {e}")))?;
-        if rig.protocol != PROTOCOL_VERSION {
-            return Err(transport(
-                id,
-                format!("speaks rig protocol {}, this build {PROTOCOL_VERSION} ({})", rig.protocol, rig.software),
-            ));
-        }
+        let rig = read_rig_info(&session, id, options.connect_timeout)?;
         let frame = decode_frame(&query(&session, id, "frame", None, options.connect_timeout)?)
             .map_err(|e| rig_error(id, "its frame", &e))?;
         let commands = session
             .declare_publisher(rig_key(id, "cmd"))
             .wait()
             .map_err(|e| transport(id, format!("cannot declare the command publisher: {e}")))?;
-        let info = PlantInfo {
-            name: format!("zenoh:{id}"),
-            actuators: rig.actuators,
-            limits: VoltageLimits { min: rig.limits_v[0], max: rig.limits_v[1] },
-            length: rig.length_m,
-            thickness: rig.thickness_m,
-            measured: true,
-            snapshots: false,
-            slew_limit: rig.slew_limit_v_per_s,
-        };
+        let info = plant_info(id, &rig);
         let profile = profile_of(id, &frame, info.length)?;
         let sender = inchworm_zenoh::client::random_id();
         let token = session

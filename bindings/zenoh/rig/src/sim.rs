@@ -356,6 +356,67 @@ fn heartbeat_thread(shared: Arc<Shared>, publisher: Publisher<'static>) {
     }
 }
 
+/// The rig's command and liveliness subscribers and its queryables.
+type Inputs = (Vec<Subscriber<()>>, Vec<Queryable<()>>);
+
+/// What rig `id` serving `twin` reports of itself.
+fn rig_info(id: &str, twin: &SimulatedRobot, default_samples: u32) -> RigInfo {
+    let plant = twin.info();
+    let period = twin.clock().map_or(0.05, |c| c.period_s);
+    RigInfo {
+        protocol: PROTOCOL_VERSION,
+        software: format!("inchworm-rig-sim {}", env!("CARGO_PKG_VERSION")),
+        id: id.to_string(),
+        actuators: plant.actuators,
+        limits_v: [plant.limits.min, plant.limits.max],
+        length_m: plant.length,
+        thickness_m: plant.thickness,
+        frame_rate_hz: 1.0 / period,
+        default_samples,
+        slew_limit_v_per_s: plant.slew_limit,
+    }
+}
+
+/// The rig's inputs: the command subscriber (queueing commands for the twin thread), the
+/// watch on its controllers' liveliness tokens, and the `info`, `frame` and `reset`
+/// queryables. An error names what could not be declared.
+fn declare_inputs(
+    session: &Session,
+    id: &str,
+    shared: &Arc<Shared>,
+    queue: Sender<RigCommand>,
+) -> Result<Inputs, (&'static str, zenoh::Error)> {
+    let on_cmd = shared.clone();
+    let commands = session
+        .declare_subscriber(rig_key(id, "cmd"))
+        .callback(move |s| on_cmd.on_command(&s.payload().to_bytes(), &queue))
+        .wait()
+        .map_err(|e| ("cannot subscribe to the commands", e))?;
+    let on_token = shared.clone();
+    let controllers = session
+        .liveliness()
+        .declare_subscriber(rig_key(id, "controller/*"))
+        .callback(move |s| {
+            if let (SampleKind::Delete, Some(sender)) = (s.kind(), sender_of_key(s.key_expr().as_str())) {
+                on_token.watch.token_gone(sender);
+            }
+        })
+        .wait()
+        .map_err(|e| ("cannot watch the controllers' liveliness", e))?;
+    let mut queryables = Vec::new();
+    for topic in ["info", "frame", "reset"] {
+        let on_query = shared.clone();
+        let q = session
+            .declare_queryable(rig_key(id, topic))
+            .complete(true)
+            .callback(move |query| on_query.on_query(&query))
+            .wait()
+            .map_err(|e| ("cannot declare a queryable", e))?;
+        queryables.push(q);
+    }
+    Ok((vec![commands, controllers], queryables))
+}
+
 impl RigSim {
     /// Serves `twin` as rig `id` with `network` (listening, like a server), stopping safely
     /// when its controller goes or is silent for `controller_timeout` after a ramp.
@@ -371,20 +432,7 @@ impl RigSim {
         let fail = |what: &str, e: zenoh::Error| RemoteError::transport(endpoints.join(", "), format!("{what}: {e}"));
         let session =
             zenoh::open(network.zenoh_config(Side::Server)?).wait().map_err(|e| fail("cannot open the session", e))?;
-        let plant = twin.info();
-        let period = twin.clock().map_or(0.05, |c| c.period_s);
-        let info = RigInfo {
-            protocol: PROTOCOL_VERSION,
-            software: format!("inchworm-rig-sim {}", env!("CARGO_PKG_VERSION")),
-            id: id.to_string(),
-            actuators: plant.actuators,
-            limits_v: [plant.limits.min, plant.limits.max],
-            length_m: plant.length,
-            thickness_m: plant.thickness,
-            frame_rate_hz: 1.0 / period,
-            default_samples,
-            slew_limit_v_per_s: plant.slew_limit,
-        };
+        let info = rig_info(id, &twin, default_samples);
         let publisher = |topic: &str| {
             session.declare_publisher(rig_key(id, topic)).wait().map_err(|e| fail("cannot declare a publisher", e))
         };
@@ -401,34 +449,7 @@ impl RigSim {
             stop: AtomicBool::new(false),
         });
         let (queue, commands) = mpsc::channel();
-        let on_cmd = shared.clone();
-        let subscriber = session
-            .declare_subscriber(rig_key(id, "cmd"))
-            .callback(move |s| on_cmd.on_command(&s.payload().to_bytes(), &queue))
-            .wait()
-            .map_err(|e| fail("cannot subscribe to the commands", e))?;
-        let on_token = shared.clone();
-        let controllers = session
-            .liveliness()
-            .declare_subscriber(rig_key(id, "controller/*"))
-            .callback(move |s| {
-                if let (SampleKind::Delete, Some(sender)) = (s.kind(), sender_of_key(s.key_expr().as_str())) {
-                    on_token.watch.token_gone(sender);
-                }
-            })
-            .wait()
-            .map_err(|e| fail("cannot watch the controllers' liveliness", e))?;
-        let mut queryables = Vec::new();
-        for topic in ["info", "frame", "reset"] {
-            let on_query = shared.clone();
-            let q = session
-                .declare_queryable(rig_key(id, topic))
-                .complete(true)
-                .callback(move |query| on_query.on_query(&query))
-                .wait()
-                .map_err(|e| fail("cannot declare a queryable", e))?;
-            queryables.push(q);
-        }
+        let (subscribers, queryables) = declare_inputs(&session, id, &shared, queue).map_err(|(w, e)| fail(w, e))?;
         let heartbeat = publisher("heartbeat")?;
         let spawn = |name: &str, f: Box<dyn FnOnce() + Send>| {
             std::thread::Builder::new()
@@ -448,7 +469,6 @@ impl RigSim {
             .wait()
             .map_err(|e| fail("cannot declare the liveliness token", e))?;
         tracing::info!(rig = id, endpoints = ?endpoints, "rig serving");
-        let subscribers = vec![subscriber, controllers];
         Ok(RigSim { shared, session, token, subscribers, queryables, threads, endpoints })
     }
 
