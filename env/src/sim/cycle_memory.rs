@@ -4,9 +4,10 @@
 //! every solve of the last cycle by its place in the cycle (a [`Slot`]): the next cycle's
 //! solve at the same place starts from it when it is closer than the current state, and
 //! takes it as it is when the voltages are the very same (the problem is then the same, and
-//! its solution unique). It also remembers how each committed move went (its anchoring),
-//! and a move between two shapes taken as they are, in the same order as last time, is
-//! taken as it is too.
+//! its solution unique). It also remembers how each anchored move went (its anchoring, by
+//! the two shapes it went between: the moves committed, and those an adaptive phase
+//! anchored only to estimate its error), and a move between two shapes taken as they are
+//! is taken as it went last time.
 //!
 //! Every stored shape gets a fresh *generation*; a remembered move names the generations of
 //! its two ends, so it can never be applied to shapes that were solved again since.
@@ -20,7 +21,8 @@ use crate::robot::FrictionZone;
 pub enum Slot {
     /// The end of sub-step `k` of the cycle (`phase · substeps + k − 1`).
     Substep(usize),
-    /// The `i`-th midpoint solved while bisecting sub-step `k`.
+    /// The `i`-th midpoint solved while bisecting sub-step `k` (fixed steps), or the `i`-th
+    /// solve of phase `k` (adaptive steps, which have no fixed sub-step ends).
     Split(usize, usize),
 }
 
@@ -30,7 +32,7 @@ pub type Stamp = (Slot, u64);
 /// Shapes with the voltages they were solved at.
 pub type Solved = Vec<(Vec<f64>, CrawlShape)>;
 
-/// How a committed move went: enough to commit it again without anchoring it.
+/// How an anchored move went: enough to commit it again without anchoring it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Move {
     /// The stored shape the move started from.
@@ -49,8 +51,8 @@ struct Entry {
     voltages: Vec<f64>,
     shape: CrawlShape,
     generation: u64,
-    /// The committed move that ended at this shape (its generation), if remembered.
-    arrival: Option<(u64, Move)>,
+    /// The anchored moves that ended at this shape (of its generation), one per start.
+    arrivals: Vec<Move>,
 }
 
 /// The solves and moves of the last cycle.
@@ -104,7 +106,7 @@ impl CycleMemory {
         e.voltages.extend_from_slice(voltages);
         e.shape.clone_from(shape);
         e.generation = generation;
-        e.arrival = None;
+        e.arrivals.clear();
         (slot, generation)
     }
 
@@ -112,17 +114,19 @@ impl CycleMemory {
     /// ones it was made between.
     pub fn recall(&self, from: Option<Stamp>, to: Option<Stamp>) -> Option<Move> {
         let (from, (slot, generation)) = (from?, to?);
-        match self.entry(slot)?.arrival {
-            Some((g, m)) if g == generation && m.from == from => Some(m),
-            _ => None,
-        }
+        let e = self.entry(slot).filter(|e| e.generation == generation)?;
+        e.arrivals.iter().find(|m| m.from == from).copied()
     }
 
-    /// Remembers `m`, the move committed to the shape `to`.
+    /// Remembers `m`, a move anchored to the shape `to` (replacing the one from the same
+    /// start, if any).
     pub fn remember(&mut self, to: Stamp, m: Move) {
         let e = self.entry_mut(to.0);
         if e.generation == to.1 {
-            e.arrival = Some((to.1, m));
+            match e.arrivals.iter_mut().find(|a| a.from == m.from) {
+                Some(a) => *a = m,
+                None => e.arrivals.push(m),
+            }
         }
     }
 
@@ -183,6 +187,11 @@ mod tests {
         m.remember(b, a_move(a));
         assert_eq!(m.recall(Some(a), Some(b)), Some(a_move(a)));
         assert_eq!(m.recall(None, Some(b)), None);
+        // Moves from two starts to one end are both remembered, each by its start.
+        let c = m.store(Slot::Split(0, 0), &[0.5; 5], &shape);
+        m.remember(b, a_move(c));
+        assert_eq!(m.recall(Some(c), Some(b)), Some(a_move(c)));
+        assert_eq!(m.recall(Some(a), Some(b)), Some(a_move(a)));
         // Solving the start again invalidates the move; so does solving the end again.
         let a2 = m.store(Slot::Substep(0), &[0.0; 5], &shape);
         assert_eq!(m.recall(Some(a2), Some(b)), None);
