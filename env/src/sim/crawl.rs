@@ -11,7 +11,9 @@
 //! of the two motions is off by up to their difference, and the error would shrink only
 //! linearly with the step: such a sub-step is bisected until the two ends agree within
 //! 1 µm (at most ten times), so a few sub-steps per phase give the displacement of many.
-//! Under a roof, the exact clearance of the new shape is checked
+//! The sub-steps are fixed (`substeps` per phase, [`PhaseSteps::Fixed`], the default) or
+//! chosen by an error estimate ([`PhaseSteps::Adaptive`]: each step checked against its two
+//! halves and halved where they disagree). Under a roof, the exact clearance of the new shape is checked
 //! ([`super::clearance`]). The roof is a constraint to respect, not an obstacle the robot
 //! pushes against: a collision is reported, not simulated.
 
@@ -33,6 +35,8 @@ use crate::sim::voltage_path::PathSolver;
 pub use super::report::{CrawlCounters, CycleReport, PhaseReport, StepRecord};
 pub use state::CrawlerState;
 
+mod adaptive;
+mod fixed;
 mod state;
 
 /// A sub-step inside which the contact that sticks switches is bisected while the shifts
@@ -48,10 +52,35 @@ const MAX_SPLITS: usize = 32;
 /// A restored shape belongs to the robot when its length matches to this fraction.
 const LENGTH_MATCH: f64 = 1e-9;
 
+/// How a phase's voltage ramp is divided into steps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum PhaseSteps {
+    /// [`CrawlOptions::substeps`] equal sub-steps, each bisected where the contact that
+    /// sticks switches inside it.
+    Fixed,
+    /// Steps chosen along the ramp by an error estimate (step doubling): a step is
+    /// accepted when its shift and the sum of its two halves' shifts agree within
+    /// `tolerance` (m), no half switches its sticking contact and, under a roof, the
+    /// clearance of the midpoint is the mean of its ends' within a micrometre; otherwise it is
+    /// halved. The cost of a phase grows with the events in it.
+    Adaptive {
+        /// Largest accepted difference between a step's shift and its halves' (m).
+        tolerance: f64,
+    },
+}
+
+impl PhaseSteps {
+    /// The default adaptive setting.
+    pub const ADAPTIVE: PhaseSteps = PhaseSteps::Adaptive { tolerance: adaptive::DEFAULT_TOLERANCE };
+}
+
 /// Settings of the simulator.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CrawlOptions {
-    /// Sub-steps per phase (≥ 1): contact and anchoring are re-evaluated at each.
+    /// How each phase is divided into steps.
+    pub phase_steps: PhaseSteps,
+    /// Sub-steps per phase (≥ 1) with [`PhaseSteps::Fixed`]: contact and anchoring are
+    /// re-evaluated at each.
     pub substeps: usize,
     /// Near-tie share of the friction weight for the ambiguity flag.
     pub tie: f64,
@@ -67,6 +96,7 @@ pub struct CrawlOptions {
 impl Default for CrawlOptions {
     fn default() -> Self {
         Self {
+            phase_steps: PhaseSteps::Fixed,
             substeps: 8,
             tie: 0.05,
             solver: SolverOptions::default(),
@@ -111,6 +141,11 @@ impl Crawler {
     pub fn new(robot: Robot, options: CrawlOptions, back_x: f64) -> Result<Self> {
         if options.substeps == 0 {
             return Err(Error::invalid("crawl substeps", "must be at least 1"));
+        }
+        if let PhaseSteps::Adaptive { tolerance } = options.phase_steps {
+            if !(tolerance.is_finite() && tolerance > 0.0) {
+                return Err(Error::invalid("crawl phase tolerance", format!("{tolerance} m must be positive")));
+            }
         }
         if !(options.tie >= 0.0 && options.tie < 0.5) {
             return Err(Error::invalid("crawl tie", format!("{} must be in [0, 0.5)", options.tie)));
@@ -228,9 +263,10 @@ impl Crawler {
     }
 
     /// Ramps the voltages from the current state to `target` in `substeps` sub-steps
-    /// (the options' default when `None`), calling `on_step` with the record and the new
-    /// small-slope shape after each. A sub-step inside which the contact that sticks switches
-    /// is bisected (down to 2⁻¹⁰ of it), so `on_step` may see more records than sub-steps.
+    /// (the options' [`PhaseSteps`] when `None`), calling `on_step` with the record and the
+    /// new small-slope shape after each. A sub-step inside which the contact that sticks
+    /// switches is bisected (down to 2⁻¹⁰ of it), so `on_step` may see more records than
+    /// sub-steps.
     pub fn move_to(
         &mut self,
         target: &[f64],
@@ -253,72 +289,65 @@ impl Crawler {
         mut on_step: impl FnMut(&StepRecord, &CrawlShape),
     ) -> Result<PhaseReport> {
         self.robot.check_voltages(target)?;
-        let n = substeps.unwrap_or(self.options.substeps).max(1);
-        let mut ramp =
-            Ramp { start: self.voltages.clone(), target: target.to_vec(), phase, roof, substep: 0, slot: (0, 0) };
+        let mut ramp = Ramp {
+            start: self.voltages.clone(),
+            target: target.to_vec(),
+            phase,
+            roof,
+            substep: 0,
+            slot: (0, 0),
+            delta: None,
+        };
         let (back0, front0) = (self.back_x, self.front_x());
         let mut report = PhaseReport::default();
-        for k in 1..=n {
-            let a = k as f64 / n as f64;
-            let v = ramp.at(a);
-            let mut end = self.spare.pop().unwrap_or_default();
-            let slot = phase * n + k - 1;
-            let stamp = self.solve_at(&v, Slot::Substep(slot), &mut end)?;
-            (ramp.substep, ramp.slot) = (k, (slot, 0));
-            let span = ((k - 1) as f64 / n as f64, a);
-            let done = self.advance(&mut ramp, span, (&mut end, stamp), 0, &mut report, &mut on_step);
-            self.spare.push(end);
-            done?;
+        match (substeps, self.options.phase_steps) {
+            (None, PhaseSteps::Adaptive { tolerance }) => {
+                self.ramp_adaptively(&mut ramp, tolerance, &mut report, &mut on_step)?
+            }
+            _ => self.ramp_in_substeps(
+                &mut ramp,
+                substeps.unwrap_or(self.options.substeps).max(1),
+                &mut report,
+                &mut on_step,
+            )?,
         }
         report.back = self.back_x - back0;
         report.front = self.front_x() - front0;
         Ok(report)
     }
 
-    /// Moves from the current state (at ramp fraction `span.0`) to `end`, the solved shape
-    /// at `span.1` (with its stamp in the cycle memory): anchors and commits the move, or,
-    /// when the sticking contact switches inside it, solves its midpoint and moves in two
-    /// halves. A move remembered from the last cycle between the same two shapes is
-    /// committed as it went then.
-    fn advance(
+    /// How the move from the current state to `end` (solved at `end_voltages`, stored as
+    /// `end_stamp`) goes: as remembered when the memory holds this very move, else anchored
+    /// now (and remembered).
+    fn anchored(&mut self, end: &CrawlShape, end_stamp: Option<Stamp>, end_voltages: &[f64]) -> Result<Anchoring> {
+        if let Some(m) = self.memory.recall(self.here, end_stamp) {
+            return Ok(Anchoring { anchor: m.anchor, switch: m.switch, zone: m.zone });
+        }
+        let (anchor, switch) = self.anchor_move(end, end_voltages)?;
+        let zone = self.anchored_zone(anchor.shift);
+        if let (Some(from), Some(to)) = (self.here, end_stamp) {
+            self.memory.remember(to, Move { from, anchor, switch, zone });
+        }
+        Ok(Anchoring { anchor, switch, zone })
+    }
+
+    /// Commits the move `went` to `end`, the shape at ramp fraction `fraction`: shifts the
+    /// robot, takes the shape, reports the sub-step (with its clearance under the roof:
+    /// `known` when the caller found it already at the same place) and calls `on_step`.
+    #[allow(clippy::too_many_arguments)]
+    fn commit(
         &mut self,
-        ramp: &mut Ramp<'_>,
-        span: (f64, f64),
+        ramp: &Ramp<'_>,
+        fraction: f64,
         (end, end_stamp): (&mut CrawlShape, Option<Stamp>),
-        depth: u32,
+        went: Anchoring,
+        known: Option<Clearance>,
         report: &mut PhaseReport,
         on_step: &mut dyn FnMut(&StepRecord, &CrawlShape),
-    ) -> Result<()> {
-        let recalled = self.memory.recall(self.here, end_stamp);
-        let (step, switch) = match recalled {
-            Some(m) => (m.anchor, m.switch),
-            None => self.anchor_move(end, &ramp.at(span.1))?,
-        };
-        if switch.is_some_and(|jump| jump > SWITCH_TOLERANCE) && depth < MAX_REFINEMENT && ramp.slot.1 < MAX_SPLITS {
-            let middle = 0.5 * (span.0 + span.1);
-            let v = ramp.at(middle);
-            let mut mid = self.spare.pop().unwrap_or_default();
-            let slot = Slot::Split(ramp.slot.0, ramp.slot.1);
-            ramp.slot.1 += 1;
-            let first = self
-                .solve_at(&v, slot, &mut mid)
-                .and_then(|stamp| self.advance(ramp, (span.0, middle), (&mut mid, stamp), depth + 1, report, on_step));
-            self.spare.push(mid);
-            first?;
-            return self.advance(ramp, (middle, span.1), (end, end_stamp), depth + 1, report, on_step);
-        }
-        let zone = match recalled {
-            Some(m) => m.zone,
-            None => {
-                let zone = self.anchored_zone(step.shift);
-                if let (Some(from), Some(to)) = (self.here, end_stamp) {
-                    self.memory.remember(to, Move { from, anchor: step, switch, zone });
-                }
-                zone
-            }
-        };
+    ) {
+        let (step, zone) = (went.anchor, went.zone);
         self.here = end_stamp;
-        let v = ramp.at(span.1);
+        let v = ramp.at(fraction);
         self.back_x += step.shift;
         std::mem::swap(&mut self.shape, end);
         self.voltages.clone_from(&v);
@@ -329,7 +358,7 @@ impl Crawler {
         report.ambiguity += step.spread;
         let (max_slope, fidelity) = (self.shape.max_slope(), self.shape.fidelity());
         report.note_slope(max_slope, fidelity);
-        let clearance = ramp.roof.map(|(r, l)| self.clearance(r, l));
+        let clearance = known.or_else(|| ramp.roof.map(|(r, l)| self.clearance(r, l)));
         if let Some(c) = clearance {
             if c.delta_max.is_finite() {
                 report.worst_delta = Some(report.worst_delta.map_or(c.delta_max, |w: f64| w.max(c.delta_max)));
@@ -339,7 +368,7 @@ impl Crawler {
         let record = StepRecord {
             phase: ramp.phase,
             substep: ramp.substep,
-            fraction: span.1,
+            fraction,
             voltages: v,
             back_x: self.back_x,
             front_x: self.front_x(),
@@ -352,7 +381,6 @@ impl Crawler {
         };
         self.counters.samples += 1;
         on_step(&record, &self.shape);
-        Ok(())
     }
 
     /// One gait cycle from the current state (normally the gait's first state), calling
@@ -526,8 +554,20 @@ struct Ramp<'a> {
     roof: Option<(&'a Roof, &'a RoofLoss)>,
     /// The current sub-step (1-based, as in [`StepRecord::substep`]).
     substep: usize,
-    /// The current sub-step's cycle slot and the number of midpoints solved in it so far.
+    /// The current sub-step's cycle slot and the number of midpoints solved in it so far
+    /// (adaptive steps: the phase and the number of solves in it so far).
     slot: (usize, usize),
+    /// `Δy_max` of the current state under the roof (adaptive steps; `None` without a roof).
+    delta: Option<f64>,
+}
+
+/// How a move went: its anchoring, whether its sticking contact switches inside it (the
+/// jump, see [`switch_jump`]) and the friction zone that stuck.
+#[derive(Clone, Copy, Debug)]
+struct Anchoring {
+    anchor: Anchor,
+    switch: Option<f64>,
+    zone: FrictionZone,
 }
 
 impl Ramp<'_> {

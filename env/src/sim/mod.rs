@@ -15,7 +15,7 @@ pub(crate) mod voltage_path;
 
 pub use clearance::shape_clearance;
 pub use course::{Course, CourseSpec, RoofFamily};
-pub use crawl::{CrawlCounters, CrawlOptions, Crawler, CrawlerState, CycleReport, PhaseReport, StepRecord};
+pub use crawl::{CrawlCounters, CrawlOptions, Crawler, CrawlerState, CycleReport, PhaseReport, PhaseSteps, StepRecord};
 pub use exact_clearance::exact_clearance;
 pub use fidelity::{CrawlShape, Fidelity, AUTO_SLOPE_THRESHOLD, CRAWL_ELASTICA_SEGMENTS};
 pub use gait::{forward_states, Gait};
