@@ -88,11 +88,13 @@ fn vec_rollout(kind: TaskKind, json: &str, n: usize, threads: usize, mode: Autor
 
 #[test]
 fn vector_results_do_not_depend_on_the_thread_count() {
-    for kind in [TaskKind::TargetShape, TaskKind::RoofCrawl] {
-        let json = if kind == TaskKind::RoofCrawl { r#"{"substeps": 2}"# } else { "{}" };
+    let adaptive = r#"{"phase_tolerance_um": 2.0}"#;
+    for (kind, json) in
+        [(TaskKind::TargetShape, "{}"), (TaskKind::RoofCrawl, r#"{"substeps": 2}"#), (TaskKind::RoofCrawl, adaptive)]
+    {
         let one = vec_rollout(kind, json, 6, 1, AutoresetMode::SameStep, 9);
         let two = vec_rollout(kind, json, 6, 2, AutoresetMode::SameStep, 9);
-        assert!(same_bits(&one, &two), "{kind:?}: 1 and 2 threads differ");
+        assert!(same_bits(&one, &two), "{kind:?} {json}: 1 and 2 threads differ");
     }
 }
 

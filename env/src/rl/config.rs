@@ -46,8 +46,11 @@ pub struct EnvConfig {
     /// (RoofCrawl, Gait).
     #[serde(default, deserialize_with = "one_or_many")]
     pub effects: Option<Vec<String>>,
-    /// Sub-steps per quasi-static phase (1–64).
+    /// Sub-steps per quasi-static phase (1–64): fixed steps.
     pub substeps: Option<usize>,
+    /// Adaptive phase steps instead, each step's shift checked against its two halves' to
+    /// this tolerance (µm, > 0); see [`crate::sim::PhaseSteps`]. Not with `substeps`.
+    pub phase_tolerance_um: Option<f64>,
     /// Friction near-tie threshold of the anchoring (0–0.5).
     pub tie: Option<f64>,
     /// The shape model of the crawl: `"small_slope"`, `"exact"` (the elastica) or `"auto"`

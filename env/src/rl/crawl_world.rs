@@ -5,14 +5,14 @@ use super::config::{count, EnvConfig};
 use super::effects_option::EffectsOption;
 use super::observation::{ObservationLayout, Positions, ROOF_CLIP_CM};
 use super::roof_world::{CourseSource, CrawlReward, RoofView};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::math::rng::Rng;
 use crate::plant::{Plant, Profile};
 use crate::render::robot_scene::{self, PROFILE_POINTS};
 use crate::render::scene::Scene;
 use crate::robot::Robot;
 use crate::sim::course::Course;
-use crate::sim::crawl::{CrawlOptions, Crawler};
+use crate::sim::crawl::{CrawlOptions, Crawler, PhaseSteps};
 use crate::sim::roof::{Roof, RoofLoss};
 use crate::sim::Fidelity;
 
@@ -120,10 +120,22 @@ impl CrawlWorld {
 /// large slopes" states why, what it costs and what error it admits).
 pub const DEFAULT_FIDELITY: Fidelity = Fidelity::SmallSlope;
 
-/// The simulator for `robot` with `config`'s sub-steps, tie threshold and fidelity.
+/// The simulator for `robot` with `config`'s phase steps, tie threshold and fidelity.
 pub(crate) fn simulator_for(robot: &Robot, config: &EnvConfig) -> Result<Crawler> {
     let defaults = CrawlOptions::default();
+    let phase_steps = match (config.substeps, config.phase_tolerance_um) {
+        (Some(_), Some(_)) => {
+            return Err(Error::invalid("option 'phase_tolerance_um'", "adaptive steps exclude 'substeps': set one"))
+        }
+        (Some(_), None) => PhaseSteps::Fixed,
+        (None, Some(t)) if t.is_finite() && t > 0.0 => PhaseSteps::Adaptive { tolerance: t * 1e-6 },
+        (None, Some(t)) => {
+            return Err(Error::invalid("option 'phase_tolerance_um'", format!("{t} must be a positive number")))
+        }
+        (None, None) => defaults.phase_steps,
+    };
     let options = CrawlOptions {
+        phase_steps,
         substeps: count("substeps", config.substeps, defaults.substeps, 1, 64)?,
         tie: super::config::non_negative("tie", config.tie, defaults.tie)?,
         fidelity: config.fidelity.unwrap_or(DEFAULT_FIDELITY),

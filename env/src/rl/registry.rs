@@ -23,7 +23,7 @@ pub enum TaskKind {
 }
 
 /// The options every task takes.
-const COMMON_OPTIONS: [&str; 3] = ["robot", "substeps", "tie"];
+const COMMON_OPTIONS: [&str; 4] = ["robot", "substeps", "phase_tolerance_um", "tie"];
 
 /// The options of the crawling tasks (a course, a reward from displacement and roof loss).
 const CRAWL_OPTIONS: [&str; 11] = [

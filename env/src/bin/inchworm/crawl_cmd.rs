@@ -6,7 +6,7 @@ use inchworm::render::robot_scene::{self, PROFILE_POINTS};
 use inchworm::render::scene::{Curve, Scene};
 use inchworm::render::svg::{render_svg, SvgOptions};
 use inchworm::sim::Gait;
-use inchworm::sim::{CrawlOptions, Crawler, Fidelity, StepRecord};
+use inchworm::sim::{CrawlOptions, Crawler, Fidelity, PhaseSteps, StepRecord};
 use inchworm::sim::{Roof, RoofLoss};
 use inchworm::summary::CycleSummary;
 use inchworm::{Error, Result};
@@ -42,9 +42,13 @@ pub struct CrawlArgs {
     /// Safety margin below the roof (mm).
     #[arg(long, default_value_t = 1.0, value_name = "MM")]
     margin_mm: f64,
-    /// Sub-steps per phase.
+    /// Sub-steps per phase (fixed steps).
     #[arg(long, default_value_t = 8)]
     substeps: usize,
+    /// Adaptive phase steps instead of `--substeps`: each step's shift checked against its
+    /// two halves' to this tolerance (µm).
+    #[arg(long, value_name = "UM", conflicts_with = "substeps")]
+    phase_tolerance_um: Option<f64>,
     /// The shape model: `small_slope` (fast; off by millimetres on steep arches), `exact`
     /// (the geometrically exact elastica everywhere) or `auto` (exact where the slope
     /// reaches the threshold of README "Fidelity at large slopes").
@@ -101,8 +105,17 @@ pub fn run(a: CrawlArgs) -> Result<()> {
     let loss = RoofLoss::new(a.margin_mm * 1e-3, RoofLoss::default().collision_constant)?;
     let fidelity = Fidelity::parse(&a.fidelity)
         .map_err(|_| Error::invalid("--fidelity", format!("'{}' is not small_slope, exact or auto", a.fidelity)))?;
-    let options =
-        CrawlOptions { substeps: a.substeps, solver: crate::solver_options(), fidelity, ..Default::default() };
+    let phase_steps = match a.phase_tolerance_um {
+        Some(t) => PhaseSteps::Adaptive { tolerance: t * 1e-6 },
+        None => PhaseSteps::Fixed,
+    };
+    let options = CrawlOptions {
+        phase_steps,
+        substeps: a.substeps,
+        solver: crate::solver_options(),
+        fidelity,
+        ..Default::default()
+    };
     let mut crawler = Crawler::new(robot.clone(), options, a.start_x_cm / 100.0)?;
     if let Some(v) = &a.voltages {
         warn_limits(&robot, &v.0);
