@@ -62,9 +62,9 @@ fn adaptive_steps_agree_with_fine_fixed_steps_on_random_gaits() {
     assert!(p90 <= 20e-6, "90th percentile |d_adaptive − d64| = {p90:e} m");
     let mean: f64 = reference.iter().map(|d| d.abs()).sum::<f64>() / reference.len() as f64;
     assert!(mean > 3e-4, "the gaits do move: {mean:e} m");
-    // The cost follows the events: at most two solves per ramp fraction sampled, well under
-    // the fine reference's 320 per cycle.
-    assert!(solves < 40 * 160, "{solves} solves for 40 cycles");
+    // The cost follows the events: ~47 solves per such cycle in 1 000 (substep_convergence
+    // gait), against the fine reference's ~320.
+    assert!(solves < 40 * 80, "{solves} solves for 40 cycles");
 }
 
 #[test]
