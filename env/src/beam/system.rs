@@ -68,50 +68,53 @@ const PIVOT_TOL: f64 = 1e-13;
 impl System {
     /// Assembles, prescribes, factors and solves for the node states in `nodes`.
     pub fn solve(&mut self, problem: &ShapeProblem, nodes: &[Node], model: ContactModel) -> Result<(), SingularPivot> {
-        let nn = nodes.len();
-        let n = 2 * nn;
-        self.matrix.reset(n);
-        self.rhs.clear();
-        self.rhs.resize(n, 0.0);
+        self.assemble(problem, nodes, model);
+        self.matrix.clone_from(&self.original);
+        self.rhs.clone_from(&self.rhs_original);
+        self.pinned_assembly = model == ContactModel::Pinned;
+        self.constrain_and_solve(nodes, model)
+    }
+
+    /// The stiffness and load of `nodes` before any unknown is prescribed, into
+    /// `self.original` and `self.rhs_original`, and the element data.
+    fn assemble(&mut self, problem: &ShapeProblem, nodes: &[Node], model: ContactModel) {
+        let n = 2 * nodes.len();
+        self.original.reset(n);
+        self.rhs_original.clear();
+        self.rhs_original.resize(n, 0.0);
         self.elements.clear();
         // Element middles increase along the beam: walk the cells instead of searching.
-        let last_cell = problem.cells.len() - 1;
+        let cells = &problem.cells[..];
+        let last_cell = cells.len() - 1;
         let mut cell = 0;
-        for e in 0..nn - 1 {
-            let (a, b) = (&nodes[e], &nodes[e + 1]);
+        let clamped = model == ContactModel::Clamped;
+        for (e, pair) in nodes.windows(2).enumerate() {
+            let (a, b) = (&pair[0], &pair[1]);
             let h = b.s - a.s;
             let mid = 0.5 * (a.s + b.s);
-            while cell < last_cell && problem.cells[cell].end <= mid {
+            while cell < last_cell && cells[cell].end <= mid {
                 cell += 1;
             }
-            let c = &problem.cells[cell];
+            let c = &cells[cell];
             // Only the ground can carry a flat zone: a beam pressed flat against a roof would
             // need the roof to pull on it to hold its weight.
-            let resting = match (model, a.contact, b.contact) {
-                (ContactModel::Clamped, NodeContact::Clamped(Side::Ground), NodeContact::Clamped(Side::Ground)) => {
-                    Some(Side::Ground)
-                }
-                _ => None,
-            };
+            let on_ground = |n: &Node| n.contact == NodeContact::Clamped(Side::Ground);
+            let resting = (clamped && on_ground(a) && on_ground(b)).then_some(Side::Ground);
             let data = ElementData { cell, h, ei: c.stiffness, kappa: c.curvature, q: c.load, resting };
             self.elements.push(data);
-            let k = element::stiffness(data.ei, h);
+            self.original.add_block4(2 * e, &element::stiffness(data.ei, h));
             // A resting element hands its weight to the obstacle directly.
             let q = if resting.is_some() { 0.0 } else { data.q };
             let f = element::load(data.ei, data.kappa, q, h);
-            self.matrix.add_block4(2 * e, &k);
-            for (i, fi) in f.iter().enumerate() {
-                self.rhs[2 * e + i] += fi;
+            let r: &mut [f64; 4] = (&mut self.rhs_original[2 * e..2 * e + 4]).try_into().expect("four unknowns");
+            for (ri, fi) in r.iter_mut().zip(f) {
+                *ri += fi;
             }
         }
-        for (i, node) in nodes.iter().enumerate() {
-            self.rhs[2 * i] -= node.force_down;
-            self.rhs[2 * i + 1] += node.couple_ccw;
+        for (r, node) in self.rhs_original.chunks_exact_mut(2).zip(nodes) {
+            r[0] -= node.force_down;
+            r[1] += node.couple_ccw;
         }
-        self.original.clone_from(&self.matrix);
-        self.rhs_original.clone_from(&self.rhs);
-        self.pinned_assembly = model == ContactModel::Pinned;
-        self.constrain_and_solve(nodes, model)
     }
 
     /// [`System::solve`] after a change of contact states only: the same problem and node
@@ -163,11 +166,11 @@ impl System {
         self.u.clone_from(&self.rhs);
         self.matrix.solve(&mut self.u);
         self.polys.clear();
-        for e in 0..self.elements.len() {
-            let d = &self.elements[e];
+        let element_unknowns = self.u.windows(4).step_by(2);
+        self.polys.extend(self.elements.iter().zip(element_unknowns).map(|(d, u)| {
             let r = if d.resting.is_some() { 0.0 } else { d.q / d.ei };
-            self.polys.push(element::local_shape(&self.element_unknowns(e), d.h, r));
-        }
+            element::local_shape(&[u[0], u[1], u[2], u[3]], d.h, r)
+        }));
         Ok(())
     }
 
