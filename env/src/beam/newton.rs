@@ -72,6 +72,8 @@ pub struct Newton {
     /// Where each projection starts (`v_j` and `L⁻¹ v_j` are zero before); `usize::MAX`
     /// while not computed.
     projection_first: Vec<usize>,
+    /// A copy of the Jacobian for the dense solve to overwrite (a reused buffer).
+    scratch: Vec<f64>,
 }
 
 fn curvature(system: &System, e: usize, t: f64) -> f64 {
@@ -82,7 +84,9 @@ fn curvature(system: &System, e: usize, t: f64) -> f64 {
 fn obstacle_curvature(nodes: &[Node], system: &System, e: usize, t: f64, side: Side) -> f64 {
     let h = system.elements[e].h;
     let ((ga, da), (gb, db)) = (nodes[e].obstacle(side), nodes[e + 1].obstacle(side));
-    if !ga.is_finite() || !gb.is_finite() {
+    // No curvature without an obstacle, nor along a level stretch of one (the common flat
+    // ground): the Hermite interpolant of equal heights and zero slopes is that constant.
+    if !ga.is_finite() || !gb.is_finite() || (ga == gb && da == 0.0 && db == 0.0) {
         return 0.0;
     }
     super::element::local_shape(&[ga, da, gb, db], h, 0.0).d2(t) / (h * h)
@@ -328,8 +332,8 @@ impl Newton {
         self.jacobian(system);
         self.step.clear();
         self.step.extend(self.unknowns.iter().map(|u| -u.residual));
-        let mut a = self.jac.clone();
-        if !dense::solve_in_place(&mut a, &mut self.step, m) {
+        self.scratch.clone_from(&self.jac);
+        if !dense::solve_in_place(&mut self.scratch, &mut self.step, m) {
             for (i, u) in self.unknowns.iter().enumerate() {
                 let d = self.jac[i * m + i];
                 self.step[i] = if d != 0.0 { -u.residual / d } else { 0.0 };
