@@ -5,6 +5,11 @@ use super::mesh::{Node, NodeContact};
 use super::system::{ElementData, System};
 use crate::math::poly::Quartic;
 
+/// Margin on a Bernstein bound, relative to the sum of the coefficients' magnitudes, when
+/// [`Shape::peak`] or [`Shape::max_slope`] skips an element by it: far above the round-off of
+/// the bound and of the evaluated extremum, so that a skipped element could never have won.
+const BOUND_MARGIN: f64 = 1e-9;
+
 /// `1 / (k + 1)`: integrating `t^k` from 0.
 const INVERSE_POWERS: [f64; 7] = [1.0, 0.5, 1.0 / 3.0, 0.25, 0.2, 1.0 / 6.0, 1.0 / 7.0];
 
@@ -185,6 +190,12 @@ impl Shape {
         *self.peak.get_or_init(|| {
             let mut best = (f64::NEG_INFINITY, 0.0);
             for (e, p) in self.polys.iter().enumerate() {
+                // The Bernstein bound rules out most elements without root-finding; the margin
+                // covers its round-off and the evaluation's, both relative to the coefficients.
+                let size: f64 = p.0.iter().map(|c| c.abs()).sum();
+                if p.upper_bound_on_unit() + BOUND_MARGIN * size < best.0 {
+                    continue;
+                }
                 let (t, v) = p.max_on_unit();
                 if v > best.0 {
                     best = (v, self.nodes[e].s + t * self.elements[e].h);
@@ -213,6 +224,13 @@ impl Shape {
             let h = self.elements[e].h;
             // Slope extrema: ends, and roots of w'' (a quadratic) — sample them exactly.
             let d1 = Quartic([p.0[1], 2.0 * p.0[2], 3.0 * p.0[3], 4.0 * p.0[4], 0.0]);
+            // The Bernstein bounds of the slope rule out most elements without root-finding
+            // (with a margin over round-off, as in [`Shape::peak`]).
+            let size: f64 = d1.0.iter().map(|c| c.abs()).sum();
+            let bound = d1.upper_bound_on_unit().max(-d1.lower_bound_on_unit());
+            if (bound + BOUND_MARGIN * size) / h < best {
+                continue;
+            }
             let (_, lo) = d1.min_on_unit();
             let (_, hi) = d1.max_on_unit();
             best = best.max(lo.abs() / h).max(hi.abs() / h);
