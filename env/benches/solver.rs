@@ -25,17 +25,21 @@ fn solver_benches(c: &mut Criterion) {
     });
 
     // A gait sub-step: the arch ramped by 1/8 of the way between two states per solve.
-    let states = [[520.0, 0.0, 0.0, 0.0, 0.0], [520.0, 520.0, -1500.0, 520.0, 0.0]];
-    let ramp: Vec<_> = (0..16)
-        .map(|k| {
-            let a = if k < 8 { k as f64 / 8.0 } else { (16 - k) as f64 / 8.0 };
-            let v: Vec<f64> = (0..5).map(|i| states[0][i] + a * (states[1][i] - states[0][i])).collect();
-            robot.problem(&v).unwrap()
-        })
-        .collect();
+    let ramp = gait_ramp(&robot, 8, 0.0);
     let mut shape = Shape::default();
     let mut k = 0;
     c.bench_function("shape/warm, gait sub-step (1/8 ramp)", |b| {
+        b.iter(|| {
+            solver.solve_into(&ramp[k % ramp.len()], &mut shape).unwrap();
+            k += 1;
+        })
+    });
+
+    // A small voltage change with the contact structure unchanged: the second half of the
+    // same ramp in steps of 1/64, as `examples/warm_profile` walks it.
+    let ramp = gait_ramp(&robot, 64, 0.5);
+    let mut k = 0;
+    c.bench_function("shape/warm, small voltage change (1/64 ramp)", |b| {
         b.iter(|| {
             solver.solve_into(&ramp[k % ramp.len()], &mut shape).unwrap();
             k += 1;
@@ -60,6 +64,20 @@ fn solver_benches(c: &mut Criterion) {
             black_box(x)
         })
     });
+}
+
+/// The problems of the gait ramp (520,0,0,0,0) → (520,520,−1500,520,0) from fraction `from`
+/// to 1 and back, in steps of `1 / steps`.
+fn gait_ramp(robot: &Robot, steps: usize, from: f64) -> Vec<inchworm::beam::ShapeProblem> {
+    let states = [[520.0, 0.0, 0.0, 0.0, 0.0], [520.0, 520.0, -1500.0, 520.0, 0.0]];
+    let n = ((1.0 - from) * steps as f64).round() as usize;
+    (0..2 * n)
+        .map(|k| {
+            let a = from + if k < n { k } else { 2 * n - k } as f64 / steps as f64;
+            let v: Vec<f64> = (0..5).map(|i| states[0][i] + a * (states[1][i] - states[0][i])).collect();
+            robot.problem(&v).unwrap()
+        })
+        .collect()
 }
 
 /// The geometrically exact (elastica) solver on the paper's arch: cold, warm-started from a
