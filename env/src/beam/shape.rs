@@ -313,3 +313,38 @@ impl Shape {
         self.peak = std::sync::OnceLock::new();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::Quartic;
+    use crate::beam::{ShapeSolver, SolverOptions};
+    use crate::math::Rng;
+    use crate::robot::Robot;
+
+    /// The peak and the steepest slope found with the Bernstein skips are those of root-finding
+    /// every element, value and place, on random arches (warm solves, as the simulator makes).
+    #[test]
+    fn bound_skips_keep_the_peak_and_the_steepest_slope() {
+        let robot = Robot::default_robot();
+        let mut solver = ShapeSolver::new(SolverOptions::default()).unwrap();
+        let mut shape = super::Shape::default();
+        let mut rng = Rng::seed_from_u64(7);
+        for _ in 0..200 {
+            let v: Vec<f64> = (0..5).map(|_| rng.range(-1500.0, 520.0)).collect();
+            solver.solve_into(&robot.problem(&v).unwrap(), &mut shape).unwrap();
+            let mut peak = (f64::NEG_INFINITY, 0.0);
+            let mut slope = 0.0f64;
+            for (e, p) in shape.polys.iter().enumerate() {
+                let (t, v) = p.max_on_unit();
+                if v > peak.0 {
+                    peak = (v, shape.nodes[e].s + t * shape.elements[e].h);
+                }
+                let h = shape.elements[e].h;
+                let d1 = Quartic([p.0[1], 2.0 * p.0[2], 3.0 * p.0[3], 4.0 * p.0[4], 0.0]);
+                slope = slope.max(d1.min_on_unit().1.abs() / h).max(d1.max_on_unit().1.abs() / h);
+            }
+            assert_eq!(shape.peak(), peak, "{v:?}");
+            assert_eq!(shape.max_slope(), slope, "{v:?}");
+        }
+    }
+}
