@@ -57,8 +57,9 @@ pub struct NoiseFloor {
     /// two: a variance over [`PAIR_REJECT`] times the median pair's).
     pub pairs: (usize, usize),
     /// Points per independent value for a mean square of the noise, `1 + 2 Σₖ rₖ²` over the
-    /// repeat differences' own autocorrelation `rₖ` at lags `k = 1, 2, …` ([`variance_inflation`]);
-    /// 1 for white or unknown noise.
+    /// repeat differences' own autocorrelation `rₖ` at lags `k = 1, 2, …` ([`variance_inflation`]),
+    /// at least the first-order `(1 + ρ²)/(1 − ρ²)` of the measured lag-1 ρ; 1 for white or
+    /// unknown noise.
     pub inflation: f64,
 }
 
@@ -299,7 +300,11 @@ pub fn noise_floor_pooled(files: &[&Dataset]) -> NoiseFloor {
         let sum: f64 = pairs.iter().map(PairDifferences::sum_sq).sum();
         let weight: f64 = pairs.iter().map(|p| p.weight(rho)).sum();
         let variance = sum / weight;
-        let inflation = variance_inflation(&pairs);
+        // The sample autocorrelations of a few pairs scatter and can end the sum early (a
+        // floor from five pairs of noise correlated over 30 mm came out with half the true
+        // inflation): it is at least that of first-order noise with the measured lag-1.
+        let first_order = count as f64 / effective_count(count as f64, rho).max(1e-300);
+        let inflation = variance_inflation(&pairs).max(first_order);
         let n_eff = (count as f64 / inflation).max(1.0);
         let se = (variance * (2.0 / n_eff).sqrt()).max(scatter_se(&pairs, rho));
         return NoiseFloor {
