@@ -2,8 +2,7 @@
 //! over many seeds: 85 % of the noise variance correlated along x over 30 mm, two outlier
 //! shots per file off by 2 mm, a third of the repeats, the held-out file a new session.
 //!
-//! The tests run a few seeds per case and hold the issue's thresholds; one is ignored because
-//! its threshold is not met yet (its reason gives the measured rate). The ignored
+//! The tests run a few seeds per case and hold the issue's thresholds. The ignored
 //! `report_rates` runs `INCHWORM_RATE_SEEDS` seeds (default 10) per case and prints every rate:
 //! `cargo test --release -p inchworm --test diagnose_rates -- --ignored --nocapture report_rates`.
 
@@ -118,9 +117,10 @@ fn separable_pairs_are_both_selected() {
 }
 
 /// The same pairs: the held-out error after the fit is within 10 % of the file's true noise.
+/// (Seed 2002's held-out block arches three neighbours at −1500 V, further than any train
+/// shot: a parameter a few per cent off there costs 10–20 % of the noise, which the fit's
+/// prewhitening and the parameter-level backward pass avoid.)
 #[test]
-#[ignore = "not met yet (issue 13): 10/12 = 83 % at seeds 2000-2002; point_mass + creep (1.11) and \
-            ground_shape + voltage_nonlinearity (1.41, flagged unexplained) in seed 2002"]
 fn separable_pairs_leave_only_noise_on_the_held_out_block() {
     let outcomes = run_all(&pair_cases(seeds(2000, 3)), 60);
     assert_rate("held-out MSE ≤ 1.1 σ²", &outcomes, 0.9, |o| o.chi2_true <= 1.1);

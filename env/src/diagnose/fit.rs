@@ -3,6 +3,15 @@
 //! parameters scaled by their plausible magnitudes and clipped to their prior ranges, and
 //! standard errors from `Jᵀ J` at the optimum. The normal equations are `nalgebra` matrices,
 //! solved by Cholesky.
+//!
+//! With noise correlated along x (a camera's edge detector smooths), ordinary least squares
+//! weighs the noise's slow, shot-wide swings as heavily as real shape detail and its estimates
+//! scatter more than they need to. [`FitOptions::noise_lag1`] makes the fit a generalised
+//! least-squares one: the residual and the Jacobian are prewhitened within each shot by the
+//! first-order filter `rᵢ − ρ rᵢ₋₁` (the first point of a shot scaled by `√(1 − ρ²)`), ρ the
+//! noise's own lag-1 correlation from the repeats. The fit minimises the whitened sum of
+//! squares; [`Fit::sse`] and the residuals it returns stay the plain ones, which every BIC and
+//! report counts (on an effective sample size).
 
 use super::dataset::Dataset;
 use super::predict::Predictor;
@@ -23,11 +32,58 @@ pub struct FitOptions {
     pub step: f64,
     /// Stop when the sum of squares falls by less than this fraction.
     pub tolerance: f64,
+    /// The noise's lag-1 correlation between neighbouring points of a shot (from the
+    /// repeats): the fit prewhitens by it (see the module); 0 is ordinary least squares.
+    pub noise_lag1: f64,
 }
 
 impl Default for FitOptions {
     fn default() -> Self {
-        FitOptions { max_iterations: 12, step: 0.01, tolerance: 1e-5 }
+        FitOptions { max_iterations: 12, step: 0.01, tolerance: 1e-5, noise_lag1: 0.0 }
+    }
+}
+
+/// The first-order prewhitening of values at the kept points, shot by shot (see the module).
+struct Whitening {
+    /// The filter's coefficient ρ (0: none).
+    rho: f64,
+    /// Per kept point: true when the previous kept point is its neighbour in the same shot.
+    follows: Vec<bool>,
+}
+
+impl Whitening {
+    fn new(data: &Dataset, kept: &[usize], rho: f64) -> Whitening {
+        let rho = if rho.is_finite() { rho.clamp(0.0, 0.95) } else { 0.0 };
+        let follows = (0..kept.len())
+            .map(|k| k > 0 && kept[k - 1] + 1 == kept[k] && data.shot_of[kept[k - 1]] == data.shot_of[kept[k]])
+            .collect();
+        Whitening { rho, follows }
+    }
+
+    /// `v` (one value per kept point) whitened in place.
+    fn apply(&self, v: &mut [f64]) {
+        if self.rho == 0.0 {
+            return;
+        }
+        let head = (1.0 - self.rho * self.rho).sqrt();
+        for k in (0..v.len()).rev() {
+            v[k] = if self.follows[k] { v[k] - self.rho * v[k - 1] } else { head * v[k] };
+        }
+    }
+
+    /// The whitened residual at the kept points.
+    fn residual(&self, mut r: DVector<f64>) -> DVector<f64> {
+        self.apply(r.as_mut_slice());
+        r
+    }
+
+    /// The Jacobian whitened column by column, in place.
+    fn jacobian(&self, jac: &mut DMatrix<f64>) {
+        let rows = jac.nrows().max(1);
+        // Column-major storage: each chunk is one column.
+        for column in jac.as_mut_slice().chunks_mut(rows) {
+            self.apply(column);
+        }
     }
 }
 
@@ -142,10 +198,13 @@ pub fn fit(
     mask: Option<&[bool]>,
     options: &FitOptions,
 ) -> Result<Fit> {
-    let kept = (0..data.len()).filter(|&i| mask.is_none_or(|m| m[i])).collect();
+    let kept: Vec<usize> = (0..data.len()).filter(|&i| mask.is_none_or(|m| m[i])).collect();
+    let whitening = Whitening::new(data, &kept, options.noise_lag1);
     let mut pb = Problem { pred, data, free, mask, kept };
     let mut stack = start.clone();
     let (mut r, mut sse) = pb.residuals(&stack)?;
+    let mut white = whitening.residual(pb.kept_residual(&r));
+    let mut wsse = white.norm_squared();
     let mut evaluations = 1;
     let mut lambda = 1e-3;
     let mut jac = DMatrix::zeros(pb.kept.len(), free.len());
@@ -154,6 +213,7 @@ pub fn fit(
             break;
         }
         pb.jacobian(&stack, &r, options.step, &mut jac)?;
+        whitening.jacobian(&mut jac);
         evaluations += free.len();
         // The normal equations of the parameters with an influence; λ·diag(JᵀJ) is positive there.
         let jtj_all = jac.tr_mul(&jac);
@@ -162,7 +222,7 @@ pub fn fit(
             break;
         }
         let jtj = jtj_all.select_rows(&active).select_columns(&active);
-        let gradient = jac.select_columns(&active).tr_mul(&pb.kept_residual(&r));
+        let gradient = jac.select_columns(&active).tr_mul(&white);
         let mut improved = false;
         for _ in 0..8 {
             let damped = &jtj + DMatrix::from_diagonal(&(jtj.diagonal() * lambda));
@@ -176,10 +236,12 @@ pub fn fit(
                 set(&mut trial, f, get(&stack, f) + d * scale(&stack, f));
             }
             let (rt, st) = pb.residuals(&trial)?;
+            let wt = whitening.residual(pb.kept_residual(&rt));
+            let wst = wt.norm_squared();
             evaluations += 1;
-            if st < sse {
-                let gain = (sse - st) / sse.max(1e-300);
-                (stack, r, sse) = (trial, rt, st);
+            if wst < wsse {
+                let gain = (wsse - wst) / wsse.max(1e-300);
+                (stack, r, sse, white, wsse) = (trial, rt, st, wt, wst);
                 lambda = (lambda / 3.0).max(1e-9);
                 improved = gain > options.tolerance;
                 break;
@@ -190,12 +252,12 @@ pub fn fit(
             break;
         }
     }
-    let std_errors = standard_errors(&jac, free, &stack, sse);
+    let std_errors = standard_errors(&jac, free, &stack, wsse);
     Ok(Fit { stack, sse, residual: r, std_errors, evaluations })
 }
 
 /// Standard errors `sqrt(diag(σ̂² (JᵀJ)⁻¹))` in the parameters' own units, `J` over the kept
-/// points. A parameter without influence ([`NO_INFLUENCE`]) is unidentified: infinite, and left
+/// points (whitened, with `sse` the whitened sum of squares, when the fit prewhitens). A parameter without influence ([`NO_INFLUENCE`]) is unidentified: infinite, and left
 /// out of the others' covariance; if the rest is still singular, all are infinite.
 fn standard_errors(jac: &DMatrix<f64>, free: &[Free], stack: &EffectStack, sse: f64) -> Vec<f64> {
     let (n, p) = jac.shape();

@@ -5,11 +5,12 @@
 //! stated as such); the base model's error on train and held-out data, localised along the
 //! body and by contact, and symptoms across shots; a ranking of the library's effects by
 //! their signatures (both signs) through the solver, a nonlinear refit of every candidate the
-//! screening does not find irrelevant and a BIC-on-effective-sample-size rule with a held-out
-//! veto that tolerates noise, with a repeated backward pass — all on robust residuals, outlier
-//! shots left out ([`robust`]); the selected effects refit, with before/after errors; the
-//! paper's `α(x)ᵀV` calibration as the generic baseline; and whether structure remains
-//! unexplained, judged against the noise's own statistics ([`verdict`]).
+//! screening does not find irrelevant (prewhitened by the noise's correlation, [`fit`]) and a
+//! BIC-on-effective-sample-size rule with a held-out veto that tolerates noise, with a repeated
+//! backward pass, then one over the selected effects' parameters ([`prune`]) — all on robust
+//! residuals, outlier shots left out ([`robust`]); the selected effects refit, with
+//! before/after errors; the paper's `α(x)ᵀV` calibration as the generic baseline; and whether
+//! structure remains unexplained, judged against the noise's own statistics ([`verdict`]).
 
 pub(crate) mod dataset;
 pub(crate) mod fit;
@@ -19,6 +20,7 @@ pub(crate) mod lms;
 pub(crate) mod noise;
 pub(crate) mod plots;
 pub(crate) mod predict;
+pub(crate) mod prune;
 pub(crate) mod report;
 pub(crate) mod robust;
 pub(crate) mod select;

@@ -43,6 +43,9 @@ pub struct RankedEffect {
     pub std_errors: BTreeMap<String, f64>,
     /// Parameters that ended on their prior bound (implausible or absorbing something else).
     pub at_prior_bound: Vec<String>,
+    /// Parameters of a selected effect held at 0 by the parameter-level backward pass (their
+    /// fit did not lower BIC: [`super::prune`]); empty in the ranking.
+    pub held_at_zero: Vec<String>,
     /// ΔBIC of the nonlinear refit (negative is better; below −10 is very strong).
     pub delta_bic: f64,
     /// ΔBIC of the linear screening.
@@ -245,6 +248,7 @@ fn ranked(c: &Candidate, round: &[Candidate], floor: f64) -> RankedEffect {
         params,
         std_errors,
         at_prior_bound: at_bound,
+        held_at_zero: Vec::new(),
         delta_bic: c.delta_bic,
         delta_bic_linear: c.delta_bic_linear,
         explained_fraction: if reducible > 0.0 { ((c.sse.0 - c.sse.1) / reducible).clamp(0.0, 1.0) } else { 0.0 },
@@ -279,6 +283,31 @@ fn with_lms(inp: &mut Inputs, stack: &EffectStack) -> Result<(Errors, f64)> {
     };
     let errors = Errors { train_mse_mm2: mse_mm2(sse_lms, count(&train_mask)), test_mse_mm2: test };
     Ok((errors, 1.0 - sse_lms / sse.max(1e-300)))
+}
+
+/// `r` (a selected effect's entry, from the round that chose it) with the parameters, standard
+/// errors and held parameters of the selection's final stack, after the later rounds' joint
+/// refits and the parameter-level backward pass; a forced effect's entry is left as it is.
+fn at_final(mut r: RankedEffect, selection: &Selection) -> RankedEffect {
+    let stack = &selection.stack;
+    let Some(e) = stack.effects.iter().position(|a| a.name() == r.effect).filter(|_| !r.forced) else {
+        return r;
+    };
+    let offset: usize = stack.effects[..e].iter().map(|a| a.params.len()).sum();
+    let info = stack.effects[e].effect.info();
+    r.at_prior_bound.clear();
+    for (j, p) in info.params.iter().enumerate() {
+        let v = stack.effects[e].params[j];
+        r.params.insert(p.name.clone(), v);
+        let se = selection.std_errors.get(offset + j).copied().unwrap_or(f64::NAN);
+        r.std_errors.insert(p.name.clone(), se);
+        if selection.held.contains(&(e, j)) {
+            r.held_at_zero.push(p.name.clone());
+        } else if v <= p.prior.0 || v >= p.prior.1 {
+            r.at_prior_bound.push(p.name.clone());
+        }
+    }
+    r
 }
 
 /// What remains after the selection: its χ² (held-out, else train, MSE over the noise floor)
@@ -341,7 +370,7 @@ pub fn assemble(mut inp: Inputs) -> Result<Diagnosis> {
         let leader = rounds.iter().filter_map(|r| r.first()).find(|r| &r.effect == name);
         leader.or_else(|| rounds.iter().flatten().find(|r| &r.effect == name)).cloned()
     });
-    let fitted: Vec<RankedEffect> = forced_fits.chain(of_selected).collect();
+    let fitted: Vec<RankedEffect> = forced_fits.chain(of_selected).map(|r| at_final(r, &inp.selection)).collect();
     let (base_plus_lms, share) = with_lms(&mut inp, &EffectStack::default())?;
     let (after_plus_lms, _) = with_lms(&mut inp, &stack)?;
     let (chi2, verdict) = remaining(&mut inp, &stack, &after)?;

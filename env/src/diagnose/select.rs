@@ -16,12 +16,11 @@
 //! effects gives way, and a later pick that stood in for an earlier round's candidate), and
 //! the backward pass drops, again and again until nothing drops, an earlier effect whose
 //! removal lowers BIC. The linear screening scores each variant at the coefficients its
-//! prior allows (a fit that wants a negative mass explains nothing).
-//! Selection stops after `max_effects` or when nothing qualifies.
-//!
-//! Every round works on robust residuals: the outlier shots of the current model's residual
-//! ([`super::robust`]) are left out of its screening, refits, BIC and held-out comparison, on
-//! the train and the held-out data alike.
+//! prior allows (a fit that wants a negative mass explains nothing). Selection stops after
+//! `max_effects` or when nothing qualifies; then the selected effects keep only the
+//! parameters that pay their BIC ([`super::prune`]). Every round works on robust residuals:
+//! the outlier shots of the current model's residual ([`super::robust`]) are left out of its
+//! screening, refits, BIC and held-out comparison, on the train and held-out data alike.
 
 use super::dataset::Dataset;
 use super::fit::{fit, residuals, Fit, FitOptions, Free};
@@ -55,8 +54,12 @@ pub struct SelectOptions {
     pub max_effects: usize,
     /// ΔBIC an effect must beat (negative: "very strong" evidence at −10).
     pub bic_threshold: f64,
-    /// The nonlinear fit.
+    /// The nonlinear fit (its [`FitOptions::noise_lag1`] is taken from the noise floor when
+    /// `whiten` is set).
     pub fit: FitOptions,
+    /// Fit by generalised least squares, prewhitened by the noise floor's lag-1 correlation
+    /// ([`super::fit`]): estimates scatter less under correlated noise.
+    pub whiten: bool,
 }
 
 impl Default for SelectOptions {
@@ -68,6 +71,7 @@ impl Default for SelectOptions {
             max_effects: 4,
             bic_threshold: -10.0,
             fit: FitOptions::default(),
+            whiten: true,
         }
     }
 }
@@ -144,6 +148,12 @@ pub struct Selection {
     pub evaluations: usize,
     /// Train and held-out outlier shots of the final model's residual.
     pub outliers: (Vec<usize>, Vec<usize>),
+    /// Parameters of the selected effects held at zero (`(effect index, parameter index)`):
+    /// their fit did not earn its BIC ([`super::prune`]).
+    pub held: Vec<Free>,
+    /// Standard errors of every parameter of the final stack, effect by effect (0 for a held
+    /// one), from its last refit; empty when nothing was selected.
+    pub std_errors: Vec<f64>,
 }
 
 /// BIC of a Gaussian fit with `k` parameters (up to a constant).
@@ -151,7 +161,7 @@ pub fn bic(sse: f64, n: usize, n_eff: f64, k: usize) -> f64 {
     n_eff * (sse / n as f64).max(1e-300).ln() + k as f64 * n_eff.max(1.0).ln()
 }
 
-fn param_count(stack: &EffectStack) -> usize {
+pub(super) fn param_count(stack: &EffectStack) -> usize {
     stack.effects.iter().map(|e| e.params.len()).sum()
 }
 
@@ -229,7 +239,7 @@ fn screen(
 
 /// The prediction of the current stack on the train data, its robust masks and its scores,
 /// which a round's candidates are measured against.
-struct Current {
+pub(super) struct Current {
     /// The prediction.
     y: Vec<f64>,
     /// Its residual `measured − predicted`.
@@ -245,7 +255,7 @@ struct Current {
     /// Held-out sum of squares over the kept points, if held-out data.
     test_sse: Option<f64>,
     /// BIC.
-    bic: f64,
+    pub(super) bic: f64,
 }
 
 impl Current {
@@ -265,16 +275,16 @@ type Screened = (Arc<dyn Effect>, Vec<f64>, f64);
 
 /// The selection's working state: the problem, the settings, and what it has counted and
 /// skipped so far.
-struct Search<'p, 'a> {
+pub(super) struct Search<'p, 'a> {
     pb: &'p mut Problem<'a>,
-    options: &'p SelectOptions,
+    pub(super) options: &'p SelectOptions,
     evaluations: usize,
     skipped: Vec<(String, String)>,
 }
 
 impl Search<'_, '_> {
     /// BIC of `sse` over the points `now` keeps with `k` parameters.
-    fn bic(&self, now: &Current, sse: f64, k: usize) -> f64 {
+    pub(super) fn bic(&self, now: &Current, sse: f64, k: usize) -> f64 {
         let kept = now.kept();
         bic(sse, kept, self.pb.eff_per_point() * kept as f64, k)
     }
@@ -289,14 +299,23 @@ impl Search<'_, '_> {
 
     /// Fits every parameter of `stack` to the train points `now` keeps.
     fn refit_all(&mut self, now: &Current, stack: &EffectStack) -> Result<Fit> {
-        let free = all_free(stack);
-        let f = fit(self.pb.train_pred, self.pb.train, stack, &free, Some(&now.train_mask), &self.options.fit)?;
+        self.refit(now, stack, &all_free(stack))
+    }
+
+    /// Fits the `free` parameters of `stack` to the train points `now` keeps (prewhitened by
+    /// the noise's lag-1 correlation when the options say so).
+    pub(super) fn refit(&mut self, now: &Current, stack: &EffectStack, free: &[Free]) -> Result<Fit> {
+        let mut options = self.options.fit;
+        if self.options.whiten {
+            options.noise_lag1 = self.pb.floor.lag1;
+        }
+        let f = fit(self.pb.train_pred, self.pb.train, stack, free, Some(&now.train_mask), &options)?;
         self.evaluations += f.evaluations;
         Ok(f)
     }
 
     /// The prediction, robust masks and scores of `stack`.
-    fn current(&mut self, stack: &EffectStack) -> Result<Current> {
+    pub(super) fn current(&mut self, stack: &EffectStack) -> Result<Current> {
         let mut y = Vec::new();
         self.pb.train_pred.predict(self.pb.train, stack, &mut y)?;
         self.evaluations += 1;
@@ -564,9 +583,11 @@ pub fn select(
         swapped.extend(swaps);
         dropped.extend(gone);
     }
+    let (stack, held, std_errors) = search.prune(stack, &forced)?;
     let outliers = search.current(&stack)?.outliers;
     let Search { evaluations, mut skipped, .. } = search;
     let mut seen = std::collections::HashSet::new();
     skipped.retain(|(name, _)| seen.insert(name.clone()));
-    Ok(Selection { stack, forced: forced_fits, rounds, dropped, swapped, skipped, evaluations, outliers })
+    let forced = forced_fits;
+    Ok(Selection { stack, forced, rounds, dropped, swapped, skipped, evaluations, outliers, held, std_errors })
 }
