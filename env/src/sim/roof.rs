@@ -5,11 +5,14 @@
 //! Two consecutive vertices may share x, which makes a vertical step; at the step the roof is
 //! taken at the lower of its two heights, so every query is conservative.
 //!
-//! The roof file format lives in [`mod@file`], the design paper's roof loss in [`loss`].
+//! The roof file format lives in [`mod@file`], the design paper's roof loss in [`loss`], queries
+//! along a sweep in x in [`cursor`].
 
+pub mod cursor;
 pub mod file;
 pub mod loss;
 
+pub use cursor::RoofCursor;
 pub use file::{OpenSpec, PiecewiseSpec, RoofFile, RoofSpec, SinusoidalSpec, SlantedSpec, StepSpec};
 pub use loss::{Clearance, RoofLoss};
 
@@ -323,9 +326,12 @@ impl Roof {
             return Err(Error::invalid("sample_safety_cells out", format!("has {} slots but n = {n}", out.len())));
         }
         let last = x0 + n.saturating_sub(1) as f64 * dx;
+        // The cells follow each other in x: one sweep over the vertices, no searches.
+        let mut cursor = RoofCursor::new(self);
         for (k, slot) in out[..n].iter_mut().enumerate() {
             let x = x0 + k as f64 * dx;
-            let h = self.min_height_over((x - 0.5 * dx).max(x0), (x + 0.5 * dx).min(last));
+            let (lo, hi) = ((x - 0.5 * dx).max(x0), (x + 0.5 * dx).min(last));
+            let h = cursor.min_over(lo.min(hi), lo.max(hi));
             *slot = if h.is_finite() { (h - margin) as f32 } else { NO_ROOF_HEIGHT_M as f32 };
         }
         Ok(())
