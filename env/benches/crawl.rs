@@ -91,6 +91,17 @@ fn step_cost_benches(c: &mut Criterion) {
             (after.factorizations - before.factorizations) as f64 / steps as f64
         );
     }
+    cycle_benches(c, &robot);
+    // The observation of a RoofCrawl step (the roof's cells under and ahead of the robot).
+    let mut task = RoofCrawl::new(&EnvConfig::default()).unwrap();
+    let mut obs = vec![0.0f32; task.observation_space().len()];
+    task.reset(&mut Rng::seed_from_u64(3), &mut obs).unwrap();
+    c.bench_function("RoofCrawl observation", |b| {
+        b.iter(|| {
+            task.observe(&mut obs).unwrap();
+            black_box(obs[0])
+        })
+    });
     // The clearance of an arched shape under a low sloping roof (every element examined).
     let mut crawler = Crawler::new(robot.clone(), CrawlOptions::default(), 0.0).unwrap();
     crawler.move_to(&[520.0, 520.0, -1500.0, 520.0, 0.0], None, None, 0, |_, _| {}).unwrap();
@@ -99,6 +110,41 @@ fn step_cost_benches(c: &mut Criterion) {
     c.bench_function("roof clearance of one shape (sloping roof)", |b| {
         b.iter(|| black_box(crawler.clearance(&roof, &loss).delta_max))
     });
+}
+
+/// Gait cycles under a long wavy roof (with the clearance of every sample): the same
+/// arch every cycle (taken from the cycle memory), and a random arch every cycle; prints the
+/// factorisations per cycle of each (a counter, not only a time).
+fn cycle_benches(c: &mut Criterion, robot: &Robot) {
+    // 100 m of roof, so that the crawl stays under it for every iteration criterion runs.
+    let roof = Roof::sinusoidal(-0.5, 99.0, 0.016, 0.003, 0.3, 0.0).unwrap();
+    let loss = RoofLoss::default();
+    let limits = robot.limits;
+    let mut rng = Rng::seed_from_u64(7);
+    for workload in ["a repeated cycle", "a random-action cycle"] {
+        let mut crawler = Crawler::new(robot.clone(), CrawlOptions::default(), 0.0).unwrap();
+        let repeated = Gait::forward(&[limits.max, limits.max, limits.min, limits.max, limits.max]).unwrap();
+        crawler.run_cycle(&repeated, Some((&roof, &loss)), |_, _| {}).unwrap();
+        let (before, mut cycles) = (crawler.counters(), 0u64);
+        c.bench_function(&format!("{workload}, 8 sub-steps/phase, under a wavy roof"), |b| {
+            b.iter(|| {
+                let gait = if workload == "a repeated cycle" {
+                    repeated.clone()
+                } else {
+                    let v: Vec<f64> = (0..5).map(|_| limits.from_unit(rng.range(-1.0, 1.0))).collect();
+                    Gait::forward(&v).unwrap()
+                };
+                cycles += 1;
+                black_box(crawler.run_cycle(&gait, Some((&roof, &loss)), |_, _| {}).unwrap().displacement)
+            })
+        });
+        let after = crawler.counters();
+        println!(
+            "{workload}: {:.1} solves, {:.1} factorisations per cycle",
+            (after.solves - before.solves) as f64 / cycles as f64,
+            (after.factorizations - before.factorizations) as f64 / cycles as f64
+        );
+    }
 }
 
 criterion_group! {

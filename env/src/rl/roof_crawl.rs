@@ -63,6 +63,8 @@ pub struct RoofCrawl<P: Plant = Crawler> {
     world: CrawlWorld,
     gait: Gait,
     layout: ObservationLayout,
+    /// Where the fields after the roof samples start (`previous_action`, then the scalars).
+    layout_after_roof: usize,
     /// The tallest forward arch's voltages (what `gait_fraction` actions scale).
     tallest: Vec<f64>,
     previous_action: Vec<f64>,
@@ -149,11 +151,13 @@ impl<P: Plant> RoofCrawl<P> {
             )
             .scalar("progress", (0.0, 1.0), "1", "the back end's progress along the course (0 start, 1 finish)");
         let tallest = tallest_arch_voltages(info.actuators, info.limits);
+        let layout_after_roof = layout.range("previous_action").start;
         Ok(RoofCrawl {
             plant,
             world,
             gait: Gait::forward(&[0.0; 5])?,
             layout,
+            layout_after_roof,
             tallest,
             previous_action: vec![0.0; 5],
             last_displacement: 0.0,
@@ -187,17 +191,27 @@ impl<P: Plant> RoofCrawl<P> {
         v
     }
 
-    fn observe(&self, obs: &mut [f32]) -> Result<()> {
+    /// Writes the observation of the current state into `obs` (what `reset` and `step`
+    /// return; it allocates nothing). Errors if `obs` is shorter than the observation space.
+    pub fn observe(&self, obs: &mut [f32]) -> Result<()> {
+        if obs.len() < self.layout.space().len() {
+            return Err(Error::invalid(
+                "RoofCrawl observation buffer",
+                format!("has {} entries, the observation {}", obs.len(), self.layout.space().len()),
+            ));
+        }
         let length = self.plant.info().length;
         let back_x = self.plant.back_x();
-        self.world.observe_roof(back_x, length, &mut obs[self.layout.range("safety_line_cm")])?;
-        for (o, a) in obs[self.layout.range("previous_action")].iter_mut().zip(&self.previous_action) {
+        // The fields after the roof's follow each other (see `with_plant`).
+        let roof = self.layout_after_roof;
+        self.world.observe_roof(back_x, length, &mut obs[..roof])?;
+        let rest = &mut obs[roof..roof + 8];
+        for (o, a) in rest[..5].iter_mut().zip(&self.previous_action) {
             *o = *a as f32;
         }
-        obs[self.layout.range("last_displacement_cm").start] = (100.0 * self.last_displacement) as f32;
-        obs[self.layout.range("last_clearance_cm").start] =
-            self.last_delta.map_or(ROOF_CLIP_CM, |d| (-100.0 * d) as f32);
-        obs[self.layout.range("progress").start] = self.world.progress(back_x);
+        rest[5] = (100.0 * self.last_displacement) as f32;
+        rest[6] = self.last_delta.map_or(ROOF_CLIP_CM, |d| (-100.0 * d) as f32);
+        rest[7] = self.world.progress(back_x);
         self.layout.space().clamp(obs);
         Ok(())
     }
