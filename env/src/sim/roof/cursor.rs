@@ -8,6 +8,9 @@
 
 use super::{lerp, Roof};
 
+/// Vertices a query walks past before it searches the rest instead.
+const WALK: usize = 8;
+
 /// A position in a roof's vertices that moves forward with the queries.
 #[derive(Clone, Debug)]
 pub struct RoofCursor<'a> {
@@ -30,9 +33,14 @@ impl<'a> RoofCursor<'a> {
             self.right = v.partition_point(|p| p.0 <= x);
             return;
         }
-        while self.right < v.len() && v[self.right].0 <= x {
+        // A few steps on; a longer way (the first query on a long roof) by binary search.
+        for _ in 0..WALK {
+            if self.right == v.len() || v[self.right].0 > x {
+                return;
+            }
             self.right += 1;
         }
+        self.right += v[self.right..].partition_point(|p| p.0 <= x);
     }
 
     /// [`Roof::height_at`] of `x`.
@@ -88,8 +96,8 @@ mod tests {
     use crate::math::Rng;
 
     /// Every sweep answer is the binary-search answer, bit for bit, on roofs with steps,
-    /// slopes and many vertices, at vertices, between them and outside the roof, forward and
-    /// (not amortised) backward.
+    /// slopes and many vertices, at vertices, between them and outside the roof, forward,
+    /// backward (not amortised) and in jumps over many vertices.
     #[test]
     fn sweeps_answer_as_the_roof_does() {
         let roofs = [
@@ -103,9 +111,11 @@ mod tests {
             let mut xs: Vec<f64> = (0..400).map(|_| rng.range(-0.1, 1.1)).collect();
             xs.extend(roof.vertices().iter().map(|v| v.0));
             xs.sort_by(f64::total_cmp);
-            for _direction in 0..2 {
+            // Forward and backward, query after query and in long jumps (the binary search).
+            for stride in [1, 1, 37, 37] {
+                let queries: Vec<f64> = xs.iter().step_by(stride).copied().collect();
                 let mut cursor = RoofCursor::new(roof);
-                for w in xs.windows(2) {
+                for w in queries.windows(2) {
                     let (lo, hi) = (w[0].min(w[1]), w[0].max(w[1]));
                     let x = w[0];
                     assert_eq!(cursor.height_at(x).to_bits(), roof.height_at(x).to_bits(), "{} at {x}", roof.name());
