@@ -6,11 +6,15 @@
 //! fewer fixed sub-steps and with adaptive steps, and prints per stepping the cost per cycle
 //! (µs, solves, factorisations), the error quantiles of the displacement and, under a
 //! sinusoidal roof, how far the worst clearance of a cycle is over-estimated (its `Δy_max`
-//! below the reference's).
+//! below the reference's), and how many cycles the near-tie flag marks ambiguous, of all and
+//! of those off by more than 20 µm.
 use inchworm::math::Rng;
 use inchworm::robot::Robot;
 use inchworm::sim::{CrawlOptions, Crawler, Gait, PhaseSteps, Roof, RoofLoss};
 use std::time::Instant;
+
+/// A cycle this far (m) from the reference counts as off, for the ambiguity flag's check.
+const FAR_OFF: f64 = 20e-6;
 
 /// One stepping's results over all cycles.
 struct Run {
@@ -19,20 +23,21 @@ struct Run {
     us: f64,
     solves: f64,
     factorizations: f64,
-    ambiguous: usize,
+    /// Per cycle: whether an anchor was ambiguous, and the summed near-tie spread (m).
+    ambiguous: Vec<(bool, f64)>,
 }
 
 fn run(robot: &Robot, options: CrawlOptions, actions: &[Vec<f64>], roof: &Roof) -> Run {
     let mut c = Crawler::new(robot.clone(), options, 0.0).unwrap();
     let before = c.counters();
     let t = Instant::now();
-    let mut ambiguous = 0;
+    let mut ambiguous = Vec::with_capacity(actions.len());
     let displacement: Vec<f64> = actions
         .iter()
         .map(|a| {
             c.reset(0.0, None).unwrap();
             let r = c.run_cycle(&Gait::forward(a).unwrap(), None, |_, _| {}).unwrap();
-            ambiguous += usize::from(r.ambiguous);
+            ambiguous.push((r.ambiguous, r.ambiguity));
             r.displacement
         })
         .collect();
@@ -95,9 +100,14 @@ fn main() {
             .filter(|(a, b)| a.is_finite() && b.is_finite())
             .fold(0.0f64, |m, (a, b)| m.max(b - a));
         let marker = if options == CrawlOptions::default() { " (default)" } else { "" };
+        let flagged = r.ambiguous.iter().filter(|a| a.0).count();
+        let off: Vec<bool> =
+            r.displacement.iter().zip(&reference.displacement).map(|(a, b)| (a - b).abs() > FAR_OFF).collect();
+        let off_flagged = off.iter().zip(&r.ambiguous).filter(|(o, a)| **o && a.0).count();
+        let off_count = off.iter().filter(|o| **o).count();
         println!(
             "{label}{marker}: {:6.0} µs/cycle, {:5.1} solves, {:6.1} factorisations; |d − d_ref| µm: median {:.3} \
-             p90 {:.3} p99 {:.2} max {:.1}; clearance over-estimated by ≤ {:.2} µm; {} ambiguous",
+             p90 {:.3} p99 {:.2} max {:.1}; clearance over-estimated by ≤ {:.2} µm; {} ambiguous, of the {} off by > 20 µm {} flagged",
             r.us,
             r.solves,
             r.factorizations,
@@ -106,7 +116,9 @@ fn main() {
             q(0.99),
             q(1.0),
             optimistic * 1e6,
-            r.ambiguous
+            flagged,
+            off_count,
+            off_flagged
         );
     }
 }
